@@ -57,25 +57,25 @@ def measure(rate_hz: float, duration_s: float, controller_pid: int, context):
     from helix_control.qos import GOAL_QOS, POSE_QOS, RATES_QOS, STATE_QOS
 
     node = Node(f"latency_bench_{int(rate_hz)}", namespace="helix", context=context)
-    by_stamp: dict[int, float] = {}            # pose stamp [ns] -> publish time
-    rates_latency, state_latency = [], []
-    last_rates = [math.nan]                    # receipt time of the newest flagella_rates
+    by_stamp: dict[int, int] = {}              # pose stamp [ns] -> publish time [ns]
+    rates_latency, rates_callback_latency, state_latency = [], [], []
+    last_rates = [-1, -1]                      # newest flagella_rates: DDS receipt, callback [ns]
     lock = threading.Lock()
 
-    def rates_callback(_msg):
-        last_rates[0] = time.perf_counter()
+    def rates_callback(_msg, info):
+        last_rates[:] = info["received_timestamp"], time.time_ns()
 
-    def state_callback(msg):
+    def state_callback(msg, info):
         # The controller publishes rates, then the state stamped with the pose's stamp: the
         # state names the pose, and the rates received just before it are that pose's.
-        now = time.perf_counter()
         key = msg.header.stamp.sec * 1_000_000_000 + msg.header.stamp.nanosec
         with lock:
             start = by_stamp.pop(key, None)
         if start is not None:
-            state_latency.append(now - start)
+            state_latency.append(1e-9 * (info["received_timestamp"] - start))
             if last_rates[0] >= start:
-                rates_latency.append(last_rates[0] - start)
+                rates_latency.append(1e-9 * (last_rates[0] - start))
+                rates_callback_latency.append(1e-9 * (last_rates[1] - start))
 
     node.create_subscription(Float64MultiArray, "flagella_rates", rates_callback, RATES_QOS)
     node.create_subscription(ControllerState, "controller_state", state_callback, STATE_QOS)
@@ -115,6 +115,7 @@ def measure(rate_hz: float, duration_s: float, controller_pid: int, context):
             if k == warmup:
                 with lock:
                     rates_latency.clear()
+                    rates_callback_latency.clear()
                     state_latency.clear()
                 cpu["start"] = _cpu_s(controller_pid)
             msg = PoseStamped()
@@ -124,7 +125,7 @@ def measure(rate_hz: float, duration_s: float, controller_pid: int, context):
             msg.pose = pose
             key = msg.header.stamp.sec * 1_000_000_000 + msg.header.stamp.nanosec
             with lock:
-                by_stamp[key] = time.perf_counter()
+                by_stamp[key] = time.time_ns()
             pose_pub.publish(msg)
             next_t += period
             delay = next_t - time.perf_counter()
@@ -150,6 +151,8 @@ def measure(rate_hz: float, duration_s: float, controller_pid: int, context):
         "median_ms": 1e3 * _percentile(rates_latency, 50),
         "p99_ms": 1e3 * _percentile(rates_latency, 99),
         "max_ms": 1e3 * max(rates_latency),
+        "callback_median_ms": 1e3 * _percentile(rates_callback_latency, 50),
+        "callback_p99_ms": 1e3 * _percentile(rates_callback_latency, 99),
         "state_median_ms": 1e3 * _percentile(state_latency, 50),
         "state_p99_ms": 1e3 * _percentile(state_latency, 99),
         "cpu_per_pose_ms": 1e3 * (cpu["end"] - cpu["start"]) / measured,
@@ -157,12 +160,32 @@ def measure(rate_hz: float, duration_s: float, controller_pid: int, context):
     }
 
 
+def _run_subject(command, options, context_factory):
+    """Start ``command``, measure every rate against it, stop it; the results per rate."""
+    import signal
+
+    process = subprocess.Popen(command, env=dict(os.environ, PYTHONUNBUFFERED="1"))
+    context = context_factory()
+    try:
+        return [measure(rate, options.duration, process.pid, context) for rate in options.rates]
+    finally:
+        import rclpy
+
+        rclpy.try_shutdown(context=context)
+        process.send_signal(signal.SIGINT)
+        try:
+            process.wait(timeout=5)
+        except subprocess.TimeoutExpired:
+            process.kill()
+            process.wait()
+
+
 def main(argv=None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     parser.add_argument("--rates", nargs="+", type=float, default=[100.0, 500.0],
                         help="pose rates to measure [Hz] (default 100 500)")
     parser.add_argument("--duration", type=float, default=10.0,
-                        help="seconds of measurement per rate (default 10)")
+                        help="seconds of measurement per rate and subject (default 10)")
     parser.add_argument("--domain-id", type=int, default=150 + os.getpid() % 80,
                         help="ROS_DOMAIN_ID (default: 150-229, from the PID, so runs on one "
                              "machine do not hear each other)")
@@ -173,47 +196,54 @@ def main(argv=None) -> int:
 
     import rclpy
 
-    def on_term(signum, _frame):  # run the finally below (stop the controller) on SIGTERM too
+    from helix_control.node_main import use_low_latency_environment
+
+    def on_term(signum, _frame):  # run the finally blocks (stop the subject) on SIGTERM too
         raise KeyboardInterrupt
 
     signal.signal(signal.SIGTERM, on_term)
+    use_low_latency_environment()  # this process is the pose source, like the simulator
+
+    def new_context():
+        context = rclpy.Context()
+        rclpy.init(context=context, domain_id=options.domain_id)
+        return context
+
     controller_exe = ROOT / "ros2_ws/install/helix_control/lib/helix_control/controller"
     config = ROOT / "ros2_ws/install/helix_control/share/helix_control/config/controller.yaml"
-    env = dict(os.environ, PYTHONUNBUFFERED="1")
-    controller = subprocess.Popen(
-        [str(controller_exe), "--ros-args", "--params-file", str(config),
-         "-p", "pose_timeout_s:=5.0", "-p", "wall_pose_timeout_s:=0.0",
-         "--log-level", "warn"], env=env)
-    context = rclpy.Context()
-    rclpy.init(context=context, domain_id=options.domain_id)
-    results = []
-    try:
-        for rate in options.rates:
-            results.append(measure(rate, options.duration, controller.pid, context))
-    finally:
-        rclpy.try_shutdown(context=context)
-        controller.send_signal(signal.SIGINT)
-        try:
-            controller.wait(timeout=5)
-        except subprocess.TimeoutExpired:
-            controller.kill()
-            controller.wait()
-    print(f"pose -> flagella_rates across processes (loopback, Fast DDS, "
+    subjects = {
+        "plain rclpy relay": [sys.executable, str(ROOT / "bench/plain_relay.py")],
+        "controller": [str(controller_exe), "--ros-args", "--params-file", str(config),
+                       "-p", "pose_timeout_s:=5.0", "-p", "wall_pose_timeout_s:=0.0",
+                       "--log-level", "warn"],
+    }
+    results = {name: _run_subject(command, options, new_context)
+               for name, command in subjects.items()}
+    print(f"pose -> flagella_rates across processes (loopback, Fast DDS "
+          f"{os.environ.get('RMW_FASTRTPS_PUBLICATION_MODE', 'default')} publication, "
           f"{os.cpu_count()} cores, load {os.getloadavg()[0]:.2f}), {options.duration:g} s per "
-          "rate")
-    print("| pose rate | poses | answered | median | p99 | max | state p50/p99 | "
-          "controller CPU/pose | backlog (median first/last fifth) |")
-    print("|---|---|---|---|---|---|---|---|---|")
-    for r in results:
-        growing = r["last_fifth_median_ms"] > 2 * r["first_fifth_median_ms"] + 0.5
-        backlog = "GROWING" if growing else "none"
-        if r["rates_received"] < r["poses"]:
-            backlog += f", {r['poses'] - r['rates_received']} poses dropped"
-        print(f"| {r['rate_hz']:g} Hz | {r['poses']} | {r['rates_received']} | "
-              f"{r['median_ms']:.3f} ms | {r['p99_ms']:.3f} ms | {r['max_ms']:.2f} ms | "
-              f"{r['state_median_ms']:.3f}/{r['state_p99_ms']:.3f} ms | "
-              f"{r['cpu_per_pose_ms']:.3f} ms | {backlog} "
-              f"({r['first_fifth_median_ms']:.3f}/{r['last_fifth_median_ms']:.3f} ms) |")
+          "rate; latency to the DDS receipt in this process, and to its callback")
+    print("| subject | pose rate | poses | answered | median | p99 | max | callback p50/p99 | "
+          "state p50/p99 | CPU/pose | backlog (median first/last fifth) |")
+    print("|---|---|---|---|---|---|---|---|---|---|---|")
+    for name, rows in results.items():
+        for r in rows:
+            growing = r["last_fifth_median_ms"] > 2 * r["first_fifth_median_ms"] + 0.5
+            backlog = "GROWING" if growing else "none"
+            if r["rates_received"] < r["poses"]:
+                backlog += f", {r['poses'] - r['rates_received']} poses dropped"
+            print(f"| {name} | {r['rate_hz']:g} Hz | {r['poses']} | {r['rates_received']} | "
+                  f"{r['median_ms']:.3f} ms | {r['p99_ms']:.3f} ms | {r['max_ms']:.2f} ms | "
+                  f"{r['callback_median_ms']:.3f}/{r['callback_p99_ms']:.3f} ms | "
+                  f"{r['state_median_ms']:.3f}/{r['state_p99_ms']:.3f} ms | "
+                  f"{r['cpu_per_pose_ms']:.3f} ms | {backlog} "
+                  f"({r['first_fifth_median_ms']:.3f}/{r['last_fifth_median_ms']:.3f} ms) |")
+    baseline, controller = results["plain rclpy relay"], results["controller"]
+    for base, ours in zip(baseline, controller):
+        print(f"{ours['rate_hz']:g} Hz: controller / plain relay = "
+              f"{ours['median_ms'] / base['median_ms']:.2f} (median), "
+              f"{ours['p99_ms'] / base['p99_ms']:.2f} (p99), "
+              f"{ours['cpu_per_pose_ms'] / base['cpu_per_pose_ms']:.2f} (CPU per pose)")
     return 0
 
 

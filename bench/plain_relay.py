@@ -1,0 +1,59 @@
+"""The baseline of ``bench/latency.py``: the plain rclpy way with no control work.
+
+One node, ``rclpy.spin`` (the stock executor), message objects: each ``pose`` is answered with
+zero ``flagella_rates`` and a ``controller_state`` carrying the pose's stamp, exactly the
+messages the controller sends. What it costs is the floor of any Python node on this machine;
+the controller's figures are read against it. Subscribes ``goal`` so the benchmark finds it
+like the controller. Not a test.
+"""
+
+from __future__ import annotations
+
+import os
+import sys
+from pathlib import Path
+
+ROOT = Path(__file__).resolve().parents[1]
+sys.path.insert(0, str(ROOT / "helix_control"))
+
+
+def main() -> int:
+    import rclpy
+    from geometry_msgs.msg import PoseStamped
+    from helix_msgs.msg import ControllerState
+    from helix_msgs.msg import Goal as GoalMsg
+    from rclpy.executors import ExternalShutdownException
+    from rclpy.node import Node
+    from std_msgs.msg import Float64MultiArray
+
+    from helix_control.conversions import rates_to_msg
+    from helix_control.node_main import use_low_latency_environment
+    from helix_control.qos import GOAL_QOS, POSE_QOS, RATES_QOS, STATE_QOS
+
+    use_low_latency_environment()
+    rclpy.init()
+    node = Node("plain_relay", namespace="helix")
+    rates_pub = node.create_publisher(Float64MultiArray, "flagella_rates", RATES_QOS)
+    state_pub = node.create_publisher(ControllerState, "controller_state", STATE_QOS)
+
+    def answer(pose: PoseStamped) -> None:
+        rates_pub.publish(rates_to_msg((0.0, 0.0, 0.0)))
+        state = ControllerState()
+        state.header = pose.header
+        state_pub.publish(state)
+
+    node.create_subscription(PoseStamped, "pose", answer, POSE_QOS)
+    node.create_subscription(GoalMsg, "goal", lambda _goal: None, GOAL_QOS)
+    try:
+        rclpy.spin(node)
+    except (KeyboardInterrupt, ExternalShutdownException):
+        pass
+    finally:
+        node.destroy_node()
+        rclpy.try_shutdown()
+    return 0
+
+
+if __name__ == "__main__":
+    os.environ.setdefault("ROS_AUTOMATIC_DISCOVERY_RANGE", "LOCALHOST")
+    raise SystemExit(main())
