@@ -13,7 +13,8 @@ The second half maps the cores' parameter specs to ROS parameters (``parameter_d
 from one list.
 
 Importing this module needs the ROS message packages (``geometry_msgs``, ``std_msgs``,
-``builtin_interfaces``, ``helix_msgs``, ``rcl_interfaces``) but not a running ROS graph.
+``builtin_interfaces``, ``helix_msgs``, ``rcl_interfaces``) and ``rclpy.serialization``, but
+not a running ROS graph.
 """
 
 from __future__ import annotations
@@ -23,12 +24,14 @@ from dataclasses import dataclass
 
 import numpy as np
 from builtin_interfaces.msg import Time
-from geometry_msgs.msg import Pose
+from geometry_msgs.msg import Pose, PoseStamped
 from helix_msgs.msg import ControllerState
 from helix_msgs.msg import Goal as GoalMsg
 from rcl_interfaces.msg import ParameterDescriptor
+from rclpy.serialization import deserialize_message, serialize_message
 from std_msgs.msg import Float64MultiArray, MultiArrayDimension, MultiArrayLayout
 
+from helix_control.cdr import PoseFields, TrailingDoubles, read_pose_stamped
 from helix_control.mission import Goal, MissionOutput, Stage
 from helix_control.rotations import quat_to_matrix
 
@@ -45,21 +48,54 @@ def _finite(name: str, values) -> np.ndarray:
     return array
 
 
+def checked_pose(position, orientation) -> tuple[tuple[float, ...], tuple[float, ...]]:
+    """``(position_m, orientation_xyzw)`` as float tuples, the quaternion normalised.
+
+    Plain floats and ``math`` (no arrays): this runs on every pose of the controller.
+    Raises ``ValueError`` for non-finite numbers or a quaternion of (near) zero norm.
+    """
+    position = tuple(float(v) for v in position)
+    orientation = tuple(float(v) for v in orientation)
+    if not all(map(math.isfinite, position)):
+        raise ValueError(f"position is not finite: {list(position)}")
+    if not all(map(math.isfinite, orientation)):
+        raise ValueError(f"orientation is not finite: {list(orientation)}")
+    norm = math.sqrt(sum(v * v for v in orientation))
+    if norm < 1e-9:
+        raise ValueError("orientation quaternion has zero norm")
+    return position, tuple(v / norm for v in orientation)
+
+
 def pose_from_msg(pose) -> tuple[np.ndarray, np.ndarray]:
     """``(position_m, orientation_xyzw)`` of a ``geometry_msgs/Pose`` (or ``PoseStamped``).
 
-    The quaternion is normalised. Raises ``ValueError`` for non-finite numbers or a
-    quaternion of (near) zero norm.
+    The quaternion is normalised. Raises ``ValueError`` like :func:`checked_pose`.
     """
     if hasattr(pose, "pose"):
         pose = pose.pose
     p, q = pose.position, pose.orientation
-    position = _finite("position", (p.x, p.y, p.z))
-    orientation = _finite("orientation", (q.x, q.y, q.z, q.w))
-    norm = float(np.linalg.norm(orientation))
-    if norm < 1e-9:
-        raise ValueError("orientation quaternion has zero norm")
-    return position, orientation / norm
+    position, orientation = checked_pose((p.x, p.y, p.z), (q.x, q.y, q.z, q.w))
+    return np.array(position), np.array(orientation)
+
+
+def pose_fields_from_bytes(data: bytes) -> PoseFields:
+    """The fields of a serialized ``geometry_msgs/PoseStamped`` (a raw subscription's data).
+
+    :func:`helix_control.cdr.read_pose_stamped` reads plain CDR directly; any other
+    encoding goes through rclpy's deserializer. Raises ``ValueError`` if neither can read it.
+    """
+    try:
+        return read_pose_stamped(data)
+    except ValueError:
+        pass
+    try:
+        msg = deserialize_message(data, PoseStamped)
+    except Exception as error:  # rclpy raises its own error types for undecodable data
+        raise ValueError(f"cannot deserialize a PoseStamped of {len(data)} bytes: "
+                         f"{error}") from None
+    p, q = msg.pose.position, msg.pose.orientation
+    return PoseFields(msg.header.stamp.sec, msg.header.stamp.nanosec, msg.header.frame_id,
+                      (p.x, p.y, p.z), (q.x, q.y, q.z, q.w))
 
 
 def pose_to_msg(position_m, orientation_xyzw) -> Pose:
@@ -143,6 +179,17 @@ def rates_to_msg(rates_hz) -> Float64MultiArray:
         dim=[MultiArrayDimension(label=RATES_LABEL, size=RATES_SIZE, stride=RATES_SIZE)],
         data_offset=0)
     return Float64MultiArray(layout=layout, data=values)
+
+
+def rates_serializer() -> TrailingDoubles | None:
+    """Serialized ``flagella_rates`` messages without building message objects:
+    ``serializer.pack(rates_hz)`` gives the bytes of ``rates_to_msg(rates_hz)``. ``None``
+    if this middleware's serialization is not plain CDR (then publish ``rates_to_msg``)."""
+    sentinel = (1.25, -2.5, 3.75)
+    try:
+        return TrailingDoubles(serialize_message(rates_to_msg(sentinel)), sentinel)
+    except ValueError:
+        return None
 
 
 def rates_from_msg(msg: Float64MultiArray) -> np.ndarray:
