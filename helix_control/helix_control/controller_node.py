@@ -24,14 +24,24 @@ carries on (from ALIGN). Watchdog: a timer on the node clock (sim time under
 too and that timer cannot fire, so a steady-clock fallback does the same after
 ``wall_pose_timeout_s`` of wall time (0 = off). After a stale period the next pose is taken
 whatever its stamp (a restarted simulator starts its clock again at 0).
+
+Threads. On wall time the ``pose`` subscription is served by a thread of its own
+(:mod:`helix_control.dedicated_subscription`) and read from its serialized bytes
+(:mod:`helix_control.cdr`): the pose -> rates path skips the executor's wait-set rebuild and
+the message objects. Every callback takes the node's lock, so the pose thread and the
+executor never interleave inside the node. On sim time the pose stays on the executor (see
+``__init__``).
 """
 
 from __future__ import annotations
 
+import functools
 import sys
+import threading
 import time
 
 import numpy as np
+from builtin_interfaces.msg import Time
 from geometry_msgs.msg import PoseStamped
 from helix_msgs.msg import ControllerState
 from helix_msgs.msg import Goal as GoalMsg
@@ -41,10 +51,12 @@ from rclpy.node import Node
 from std_msgs.msg import Float64MultiArray
 from std_srvs.srv import Trigger
 
-from helix_control.conversions import (NodeParameter, goal_from_msg, goal_from_pose_msg,
-                                       parameter_default, parameter_descriptor,
-                                       parameter_value, pose_from_msg, rates_to_msg,
-                                       stamp_to_s, state_to_msg)
+from helix_control.conversions import (NodeParameter, checked_pose, goal_from_msg,
+                                       goal_from_pose_msg, parameter_default,
+                                       parameter_descriptor, parameter_value,
+                                       pose_fields_from_bytes, rates_serializer, rates_to_msg,
+                                       state_to_msg)
+from helix_control.dedicated_subscription import DedicatedSubscription
 from helix_control.geometry import heading_error_rad
 from helix_control.mission import (MISSION_PARAMETERS, Goal, Mission, MissionOutput, Stage,
                                    mission_params_from_overrides)
@@ -88,12 +100,22 @@ def _check_node_parameters(values: dict) -> None:
                          f"{list(high)} on every axis")
 
 
+def _serialized(callback):
+    """Run a callback under the node's lock: the pose thread and the executor share state."""
+    @functools.wraps(callback)
+    def locked(self, *args):
+        with self._lock:
+            return callback(self, *args)
+    return locked
+
+
 class ControllerNode(Node):
     """``pose`` + ``goal`` -> :class:`~helix_control.mission.Mission` -> ``flagella_rates``."""
 
     def __init__(self, **kwargs):
         kwargs.setdefault("namespace", "helix")
         super().__init__("controller", **kwargs)
+        self._lock = threading.Lock()
         self._mission_specs = {spec.name: spec for spec in MISSION_PARAMETERS}
         self._node_specs = {spec.name: spec for spec in NODE_PARAMETERS}
         for spec in MISSION_PARAMETERS + NODE_PARAMETERS:
@@ -109,7 +131,7 @@ class ControllerNode(Node):
         self._mission = Mission(params)
 
         self._last_stamp_s: float | None = None
-        self._last_pose: tuple[np.ndarray, np.ndarray] | None = None
+        self._last_pose: tuple[tuple, tuple] | None = None  # position [m], quaternion xyzw
         self._watch_since_s: float | None = None     # node clock, last good pose (or start)
         self._last_pose_wall_s = time.monotonic()
         self._stale = False
@@ -117,9 +139,19 @@ class ControllerNode(Node):
         self._loggers: dict = {}
 
         self._rates_pub = self.create_publisher(Float64MultiArray, "flagella_rates", RATES_QOS)
+        self._rates_bytes = rates_serializer()
         self._state_pub = self.create_publisher(ControllerState, "controller_state", STATE_QOS)
-        self._pose_sub = self.create_subscription(PoseStamped, "pose", self.pose_callback,
-                                                  POSE_QOS)
+        # The pose -> rates path reads the serialized pose (helix_control.cdr says why). On
+        # wall time it has a thread of its own (helix_control.dedicated_subscription); on sim
+        # time it stays on the executor, which handles a /clock message before the pose that
+        # follows it (a pose thread could run ahead of the node clock, and the future-stamp
+        # check would refuse good poses).
+        self._pose_thread = None
+        if self.get_parameter("use_sim_time").value:
+            self.create_subscription(PoseStamped, "pose", self.pose_callback, POSE_QOS, raw=True)
+        else:
+            self._pose_thread = DedicatedSubscription(self, PoseStamped, "pose",
+                                                      self.pose_callback, POSE_QOS, raw=True)
         self._goal_sub = self.create_subscription(GoalMsg, "goal", self.goal_callback, GOAL_QOS)
         self._goal_pose_sub = self.create_subscription(PoseStamped, "goal_pose",
                                                        self.goal_pose_callback, GOAL_POSE_QOS)
@@ -139,8 +171,14 @@ class ControllerNode(Node):
         """The core (for tests and tools; the node owns it)."""
         return self._mission
 
+    def destroy_node(self) -> None:
+        if self._pose_thread is not None:
+            self._pose_thread.stop()
+        super().destroy_node()
+
     # -- parameters ------------------------------------------------------------------------
 
+    @_serialized
     def parameters_callback(self, parameters) -> SetParametersResult:
         """Validate a change as a whole (mission parameters by building ``MissionParams``)."""
         values = dict(self._values)
@@ -174,15 +212,19 @@ class ControllerNode(Node):
 
     # -- callbacks -------------------------------------------------------------------------
 
-    def pose_callback(self, msg: PoseStamped) -> None:
+    @_serialized
+    def pose_callback(self, data: bytes) -> None:
+        """One control step for a serialized ``geometry_msgs/PoseStamped``; the rates go out
+        before anything else is built."""
         now_s = self._now_s()
         world = self._values["world_frame"]
         try:
-            if msg.header.frame_id != world:
-                raise ValueError(f"pose frame '{msg.header.frame_id}' is not the world frame "
+            pose = pose_fields_from_bytes(data)
+            if pose.frame_id != world:
+                raise ValueError(f"pose frame '{pose.frame_id}' is not the world frame "
                                  f"'{world}'")
-            position, orientation = pose_from_msg(msg.pose)
-            stamp_s = stamp_to_s(msg.header.stamp)
+            position, orientation = checked_pose(pose.position, pose.orientation)
+            stamp_s = pose.sec + pose.nanosec * 1e-9
             if not self._stale and self._last_stamp_s is not None \
                     and stamp_s <= self._last_stamp_s:
                 raise ValueError(f"pose stamp out of order: {stamp_s:.9f} s is not after the "
@@ -201,8 +243,10 @@ class ControllerNode(Node):
         self._watch_since_s = now_s
         self._last_pose_wall_s = time.monotonic()
         output = self._mission.update(stamp_s, position, orientation)
-        self._publish(output, msg.header.stamp)
+        self._publish_rates(output.rates_hz)
+        self._publish_state(output, Time(sec=pose.sec, nanosec=pose.nanosec))
 
+    @_serialized
     def goal_callback(self, msg: GoalMsg) -> None:
         try:
             self._check_frame("goal", msg.header.frame_id)
@@ -212,6 +256,7 @@ class ControllerNode(Node):
             return
         self._accept_goal(goal, "goal")
 
+    @_serialized
     def goal_pose_callback(self, msg: PoseStamped) -> None:
         try:
             self._check_frame("goal_pose", msg.header.frame_id)
@@ -221,6 +266,7 @@ class ControllerNode(Node):
             return
         self._accept_goal(goal, "goal_pose")
 
+    @_serialized
     def cancel_callback(self, request, response):
         was = self._mission.stage
         had_goal = self._mission.goal is not None
@@ -233,6 +279,7 @@ class ControllerNode(Node):
         self.get_logger().info(response.message)
         return response
 
+    @_serialized
     def watchdog_callback(self) -> None:
         now_s = self._now_s()
         if now_s <= 0.0:
@@ -245,6 +292,7 @@ class ControllerNode(Node):
             self._go_stale(f"stale pose: no good pose for {silent_s:.3f} s "
                            f"(pose_timeout_s {self._values['pose_timeout_s']:g})")
 
+    @_serialized
     def wall_watchdog_callback(self) -> None:
         timeout = self._values["wall_pose_timeout_s"]
         silent_s = time.monotonic() - self._last_pose_wall_s
@@ -288,7 +336,7 @@ class ControllerNode(Node):
             f"approach {np.round(goal.approach, 6).tolist()}")
         distance, heading = 0.0, 0.0
         if self._last_pose is not None:
-            delta = position - self._last_pose[0]
+            delta = position - np.array(self._last_pose[0])
             distance = float(np.linalg.norm(delta))
             if distance > 0.0:
                 heading = heading_error_rad(quat_to_matrix(self._last_pose[1]), delta)
@@ -318,7 +366,16 @@ class ControllerNode(Node):
         self._fault("stale", reason)
 
     def _publish(self, output: MissionOutput, stamp) -> None:
-        self._rates_pub.publish(rates_to_msg(output.rates_hz))
+        self._publish_rates(output.rates_hz)
+        self._publish_state(output, stamp)
+
+    def _publish_rates(self, rates_hz) -> None:
+        if self._rates_bytes is None:
+            self._rates_pub.publish(rates_to_msg(rates_hz))
+        else:
+            self._rates_pub.publish(self._rates_bytes.pack(rates_hz))
+
+    def _publish_state(self, output: MissionOutput, stamp) -> None:
         self._state_pub.publish(state_to_msg(output, stamp, self._values["world_frame"]))
         previous, self._published_stage = self._published_stage, output.stage
         if output.stage != previous:
