@@ -2,11 +2,28 @@
 
 from __future__ import annotations
 
+import os
 from typing import Callable
 
 import rclpy
 from rclpy.executors import ExternalShutdownException
 from rclpy.node import Node
+
+
+#: Set for every helix node process unless already set. Fast DDS (the default middleware)
+#: publishes asynchronously by default: a write wakes a background thread that sends the
+#: sample. Synchronous mode sends from the publishing thread; on loopback that cut the
+#: controller's pose -> rates median by ~0.2 ms and its p99 from 6-8 ms to 2-3 ms
+#: (``bench/latency.py``). Our queues are keep-last: a full queue drops its oldest sample
+#: rather than block the writer.
+LOW_LATENCY_ENVIRONMENT = {"RMW_FASTRTPS_PUBLICATION_MODE": "SYNCHRONOUS"}
+
+
+def use_low_latency_environment() -> None:
+    """Apply :data:`LOW_LATENCY_ENVIRONMENT` (call before ``rclpy.init``); a value the user
+    set wins."""
+    for name, value in LOW_LATENCY_ENVIRONMENT.items():
+        os.environ.setdefault(name, value)
 
 
 def run_node(make_node: Callable[[], Node], name: str, args=None) -> int:
@@ -15,12 +32,14 @@ def run_node(make_node: Callable[[], Node], name: str, args=None) -> int:
     A ``ValueError`` from the node's constructor (an invalid parameter file or ``-p``
     override) is one fatal log line under ``name`` and exit status 2, not a traceback.
     On Jazzy ``with rclpy.init():`` does not work, hence the explicit init/shutdown.
+    The process gets :data:`LOW_LATENCY_ENVIRONMENT` first.
 
     Returns
     -------
     int
         The process exit status: 0, or 2 for invalid parameters.
     """
+    use_low_latency_environment()
     rclpy.init(args=args)
     try:
         node = make_node()
