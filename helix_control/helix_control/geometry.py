@@ -45,6 +45,7 @@ HELIX_OFFSETS_BODY = np.array([
     [0.0, _HALF_SQRT3, -0.5],
 ])
 HELIX_OFFSETS_BODY.setflags(write=False)
+_OFFSETS = tuple(tuple(row) for row in HELIX_OFFSETS_BODY.tolist())
 
 #: Below this length of ``X_perp`` (with ``X . X_d < 0``) the target counts as antipodal.
 ANTIPODAL_TOLERANCE = 1e-9
@@ -86,13 +87,19 @@ def heading_error_rad(rotation, target_direction) -> float:
         The heading error in [0, pi] [rad] (computed with ``atan2`` so it is accurate near
         0 and pi).
     """
-    return heading_error_unchecked(_check_rotation(rotation),
+    return heading_error_unchecked(tuple(_check_rotation(rotation)[:, 0].tolist()),
                                    _unit(target_direction, "target_direction"))
 
 
-def heading_error_unchecked(rotation: np.ndarray, unit_direction) -> float:
-    """:func:`heading_error_rad` without input checks (``unit_direction`` of length 1)."""
-    x0, x1, x2 = rotation[:, 0].tolist()
+def _axes(rotation: np.ndarray) -> tuple[tuple[float, float, float], ...]:
+    """The columns of a checked rotation matrix as float tuples (see ``quat_to_axes``)."""
+    return tuple(tuple(column) for column in rotation.T.tolist())
+
+
+def heading_error_unchecked(x_axis, unit_direction) -> float:
+    """:func:`heading_error_rad` in plain floats, without checks: ``x_axis`` is body +X in
+    world coordinates (``R[:, 0]``), ``unit_direction`` has length 1."""
+    x0, x1, x2 = x_axis
     d0, d1, d2 = unit_direction
     c0, c1, c2 = x1 * d2 - x2 * d1, x2 * d0 - x0 * d2, x0 * d1 - x1 * d0
     return math.atan2(math.sqrt(c0 * c0 + c1 * c1 + c2 * c2), x0 * d0 + x1 * d1 + x2 * d2)
@@ -116,27 +123,30 @@ def helix_errors(rotation, target_direction) -> np.ndarray:
         does not fade toward 180 degrees); body +Z at 180 degrees (see the module notes).
         ``sqrt(2/3 * sum(E**2))`` is ``sin(theta)`` up to 90 degrees and 1 beyond.
     """
-    return helix_errors_unchecked(_check_rotation(rotation),
-                                  _unit(target_direction, "target_direction"))
+    return np.array(helix_errors_unchecked(_axes(_check_rotation(rotation)),
+                                           _unit(target_direction, "target_direction")))
 
 
-def helix_errors_unchecked(rotation: np.ndarray, unit_direction) -> np.ndarray:
-    """:func:`helix_errors` without input checks (``unit_direction`` of length 1)."""
-    d = np.asarray(unit_direction, dtype=float)
-    x = rotation[:, 0]
-    cos_theta = float(x @ d)
-    perp = d - cos_theta * x
+def helix_errors_unchecked(axes, unit_direction) -> tuple[float, float, float]:
+    """:func:`helix_errors` in plain floats, without checks: ``axes`` are the body axes X, Y,
+    Z in world coordinates (the columns of ``R``, see ``quat_to_axes``), ``unit_direction``
+    has length 1."""
+    x_axis, _, z_axis = axes
+    d0, d1, d2 = unit_direction
+    cos_theta = x_axis[0] * d0 + x_axis[1] * d1 + x_axis[2] * d2
+    perp = (d0 - cos_theta * x_axis[0], d1 - cos_theta * x_axis[1], d2 - cos_theta * x_axis[2])
     if cos_theta < 0.0:
-        length = math.sqrt(float(perp @ perp))
-        perp = rotation[:, 2] if length < ANTIPODAL_TOLERANCE else perp / length
+        length = math.sqrt(perp[0] * perp[0] + perp[1] * perp[1] + perp[2] * perp[2])
+        perp = z_axis if length < ANTIPODAL_TOLERANCE else tuple(c / length for c in perp)
     # p_i . perp with p_i = R b_i: the body-frame components of perp, dotted with b_i.
-    return -(HELIX_OFFSETS_BODY @ (rotation.T @ perp))
+    body = tuple(a[0] * perp[0] + a[1] * perp[1] + a[2] * perp[2] for a in axes)
+    return tuple(-(b[0] * body[0] + b[1] * body[1] + b[2] * body[2]) for b in _OFFSETS)
 
 
 def error_magnitude(errors) -> float:
     """``sqrt(2/3 * sum(E**2))``: ``sin(heading error)`` up to 90 degrees, 1 beyond."""
-    e = np.asarray(errors, dtype=float)
-    return math.sqrt(2.0 / 3.0 * float(e @ e))
+    e0, e1, e2 = (float(v) for v in errors)
+    return math.sqrt(2.0 / 3.0 * (e0 * e0 + e1 * e1 + e2 * e2))
 
 
 def heading_error_from_errors_rad(errors) -> float:

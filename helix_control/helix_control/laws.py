@@ -35,9 +35,16 @@ def saturate_rates(rates_hz, omega_max_hz: float) -> np.ndarray:
     omega_max_hz : float
         Limit of each helix rate [Hz], > 0.
     """
-    w = np.asarray(rates_hz, dtype=float)
-    peak = float(np.max(np.abs(w)))
-    return w * (omega_max_hz / peak) if peak > omega_max_hz else w.copy()
+    return np.array(_saturated(tuple(float(v) for v in rates_hz), omega_max_hz))
+
+
+def _saturated(rates_hz: tuple[float, ...], omega_max_hz: float) -> tuple[float, ...]:
+    """:func:`saturate_rates` on a float tuple (the laws' per-pose path: no array calls)."""
+    peak = max(abs(v) for v in rates_hz)
+    if peak <= omega_max_hz:
+        return rates_hz
+    scale = omega_max_hz / peak
+    return tuple(v * scale for v in rates_hz)
 
 
 def saturate_about(common_hz: float, deviation_hz, omega_max_hz: float) -> np.ndarray:
@@ -48,14 +55,15 @@ def saturate_about(common_hz: float, deviation_hz, omega_max_hz: float) -> np.nd
     clipped to ``[-omega_max_hz, omega_max_hz]`` first.
     """
     c = min(max(float(common_hz), -omega_max_hz), omega_max_hz)
-    d = np.asarray(deviation_hz, dtype=float)
+    d = tuple(float(v) for v in deviation_hz)
     scale = 1.0
     for value in d:
         if value > 0.0:
             scale = min(scale, (omega_max_hz - c) / value)
         elif value < 0.0:
             scale = min(scale, (-omega_max_hz - c) / value)
-    return c + max(scale, 0.0) * d
+    scale = max(scale, 0.0)
+    return np.array([c + scale * value for value in d])
 
 
 def pi_output(kp_hz: float, integral_hz, error):
@@ -101,10 +109,13 @@ def _check_positive(name: str, value: float) -> float:
     return float(value)
 
 
-def _as_errors(errors) -> np.ndarray:
-    e = np.asarray(errors, dtype=float)
-    if e.shape != (3,):
-        raise ValueError(f"errors must have shape (3,), got {e.shape}")
+def _as_errors(errors) -> tuple[float, float, float]:
+    try:
+        e = tuple(float(v) for v in errors)
+    except (TypeError, ValueError):
+        e = None
+    if e is None or len(e) != 3:
+        raise ValueError(f"errors must be 3 numbers, shape (3,), got {errors!r}")
     return e
 
 
@@ -129,7 +140,9 @@ class PLaw:
         pass
 
     def update(self, errors, dt_s: float) -> np.ndarray:
-        return saturate_rates(self.gain_hz * _as_errors(errors), self.omega_max_hz)
+        gain = self.gain_hz
+        return np.array(_saturated(tuple(gain * e for e in _as_errors(errors)),
+                                   self.omega_max_hz))
 
     @property
     def gains(self) -> tuple[float, float]:
@@ -168,7 +181,7 @@ class PILaw:
         self._integral_hz = np.zeros(3)
 
     def update(self, errors, dt_s: float) -> np.ndarray:
-        e = _as_errors(errors)
+        e = np.array(_as_errors(errors))
         raw = pi_output(self.kp_hz, self._integral_hz, e)
         rates = saturate_rates(raw, self.omega_max_hz)
         integral = pi_state_update(self._integral_hz, e, self.ki_hz_per_s, dt_s, rates - raw,
@@ -230,7 +243,7 @@ class FuzzyPILaw:
 
     def update(self, errors, dt_s: float) -> np.ndarray:
         e = _as_errors(errors)
-        errs = (float(e[0]), float(e[1]))
+        errs = e[:2]
         magnitudes = (abs(errs[0]), abs(errs[1]))
         if self._previous_abs is not None and dt_s > 0.0:
             alpha = dt_s / (self.derivative_filter_time_s + dt_s)
@@ -244,14 +257,14 @@ class FuzzyPILaw:
             kp, ki = self.surface.gains(magnitudes[k], self._rate_per_s[k])
             self._kp[k], self._ki[k] = kp * self.kp_scale, ki * self.ki_scale
             raw_rates[k] = pi_output(self._kp[k], self._integral_hz[k], errs[k])
-        raw = np.array([raw_rates[0], raw_rates[1], -raw_rates[0] - raw_rates[1]])
-        rates = saturate_rates(raw, self.omega_max_hz)
+        raw = (raw_rates[0], raw_rates[1], -raw_rates[0] - raw_rates[1])
+        rates = _saturated(raw, self.omega_max_hz)
         if dt_s > 0.0:
             for k in range(2):
                 self._integral_hz[k] = pi_state_update(
                     self._integral_hz[k], errs[k], self._ki[k], dt_s,
-                    float(rates[k] - raw[k]), self.antiwindup_time_s)
-        return rates
+                    rates[k] - raw[k], self.antiwindup_time_s)
+        return np.array(rates)
 
     @property
     def gains(self) -> tuple[float, float]:

@@ -36,7 +36,7 @@ import numpy as np
 from helix_control.fuzzy import IMPLICATIONS, FuzzySpec, GainSurface
 from helix_control.geometry import heading_error_unchecked, helix_errors_unchecked
 from helix_control.laws import FuzzyPILaw, PILaw, PLaw, SwitchedLaw, saturate_about
-from helix_control.rotations import quat_to_matrix
+from helix_control.rotations import quat_to_axes
 from helix_control.validation import finite_vector
 
 LAWS = ("p", "pi", "fuzzy_pi", "proposed")
@@ -421,23 +421,26 @@ class Mission:
         dt_s = 0.0 if last is None else t - last
         if self.stage == Stage.FAULT:
             self._enter(Stage.ALIGN if self.goal is not None else Stage.IDLE)
-        rotation = quat_to_matrix((qx / norm, qy / norm, qz / norm, qw / norm))
         if self.goal is None:
             self.stage = Stage.IDLE
         if self.stage == Stage.IDLE:
             return MissionOutput(rates_hz=_ZERO3.copy(), stage=Stage.IDLE, law="none",
                                  mode=self._params.mode)
-        return self._step(dt_s, np.array((px, py, pz)), rotation)
+        axes = quat_to_axes((qx / norm, qy / norm, qz / norm, qw / norm))
+        return self._step(dt_s, (px, py, pz), axes)
 
-    def _step(self, dt_s: float, position: np.ndarray, rotation: np.ndarray) -> MissionOutput:
+    def _step(self, dt_s: float, position: tuple, axes: tuple) -> MissionOutput:
+        """One step toward the goal; ``position`` [m] and the body ``axes`` (world
+        coordinates, see ``quat_to_axes``) as float tuples: plain floats throughout, array
+        calls cost more than this arithmetic on every pose."""
         params = self._params
         goal = self.goal
         position_tolerance_m, angle_tolerance_rad = self._tolerances()
-        delta = goal.position_m - position
-        distance = math.sqrt(float(delta @ delta))
-        approach = goal.approach
-        approach_tuple = tuple(approach.tolist())
-        approach_error = heading_error_unchecked(rotation, approach_tuple)
+        delta = tuple(g - p for g, p in zip(goal.position_m.tolist(), position))
+        distance = math.sqrt(delta[0] * delta[0] + delta[1] * delta[1] + delta[2] * delta[2])
+        approach = tuple(goal.approach.tolist())
+        x_axis = axes[0]
+        approach_error = heading_error_unchecked(x_axis, approach)
         for _ in range(len(Stage)):
             stage = self.stage
             if stage in (Stage.ORIENT, Stage.HOLD) \
@@ -448,13 +451,13 @@ class Mission:
                 if approach_error > params.reacquire_factor * angle_tolerance_rad:
                     self._enter(Stage.ORIENT)
                     continue
-                return self._output(_ZERO3.copy(), "none", approach_error, distance, np.zeros(3),
+                return self._output(_ZERO3, "none", approach_error, distance, _ZERO3,
                                     (0.0, 0.0))
             if stage == Stage.ORIENT:
                 if approach_error <= angle_tolerance_rad:
                     self._enter(Stage.HOLD)
                     continue
-                errors = helix_errors_unchecked(rotation, approach)
+                errors = helix_errors_unchecked(axes, approach)
                 rates = self._law.update(errors, dt_s)
                 return self._output(rates, self._law.active, approach_error, distance, errors,
                                     self._law.gains)
@@ -462,9 +465,9 @@ class Mission:
             if distance <= position_tolerance_m:
                 self._enter(Stage.ORIENT)
                 continue
-            direction = delta / distance
-            errors = helix_errors_unchecked(rotation, direction)
-            heading = heading_error_unchecked(rotation, tuple(direction.tolist()))
+            direction = tuple(c / distance for c in delta)
+            errors = helix_errors_unchecked(axes, direction)
+            heading = heading_error_unchecked(x_axis, direction)
             if stage == Stage.ALIGN:
                 if heading <= params.align_threshold_rad:
                     self._enter(Stage.SWIM)
@@ -473,7 +476,7 @@ class Mission:
                 return self._output(rates, self._law.active, heading, distance, errors,
                                     self._law.gains)
             # SWIM
-            along = float(delta @ rotation[:, 0])
+            along = delta[0] * x_axis[0] + delta[1] * x_axis[1] + delta[2] * x_axis[2]
             if along <= 0.25 * position_tolerance_m or (
                     params.mode == "steer" and heading > params.realign_angle_rad):
                 self._enter(Stage.ALIGN)
@@ -482,18 +485,18 @@ class Mission:
             if params.mode == "steer":
                 # Leave headroom for the correction: the helix that must spin fastest sets
                 # the common rate, so steering costs speed only while the heading is off.
-                correction = params.steer_gain * errors
-                swim_hz = max(0.0, min(swim_hz, params.omega_max_hz - float(correction.max())))
+                correction = tuple(params.steer_gain * e for e in errors)
+                swim_hz = max(0.0, min(swim_hz, params.omega_max_hz - max(correction)))
                 rates = saturate_about(swim_hz, correction, params.omega_max_hz)
                 gains = (params.steer_gain, 0.0)
             else:
-                rates = np.full(3, swim_hz)
+                rates = (swim_hz, swim_hz, swim_hz)
                 gains = (0.0, 0.0)
             return self._output(rates, "swim", heading, distance, errors, gains)
         return self.fault("mission stage machine did not settle")  # pragma: no cover
 
     def _output(self, rates, law, heading, distance, errors, gains) -> MissionOutput:
-        return MissionOutput(rates_hz=rates, stage=self.stage, law=law, mode=self._params.mode,
-                             heading_error_rad=float(heading), distance_m=float(distance),
-                             errors=errors, kp=float(gains[0]),
-                             ki=float(gains[1]))
+        return MissionOutput(rates_hz=np.array(rates, dtype=float), stage=self.stage, law=law,
+                             mode=self._params.mode, heading_error_rad=float(heading),
+                             distance_m=float(distance), errors=np.array(errors, dtype=float),
+                             kp=float(gains[0]), ki=float(gains[1]))

@@ -49,14 +49,19 @@ def quat_from_rotvec(rotvec) -> np.ndarray:
     return np.array([v[0] * scale, v[1] * scale, v[2] * scale, np.cos(half)])
 
 
+def quat_to_axes(q_xyzw) -> tuple[tuple[float, float, float], ...]:
+    """The body axes X, Y, Z of a unit quaternion ``[x, y, z, w]`` in world coordinates (the
+    columns of :func:`quat_to_matrix`), as float tuples: plain floats for the controller's
+    per-pose path, where array calls cost more than the arithmetic."""
+    x, y, z, w = (float(v) for v in q_xyzw)
+    return ((1 - 2 * (y * y + z * z), 2 * (x * y + z * w), 2 * (x * z - y * w)),
+            (2 * (x * y - z * w), 1 - 2 * (x * x + z * z), 2 * (y * z + x * w)),
+            (2 * (x * z + y * w), 2 * (y * z - x * w), 1 - 2 * (x * x + y * y)))
+
+
 def quat_to_matrix(q_xyzw) -> np.ndarray:
     """World-from-body rotation matrix of a unit quaternion ``[x, y, z, w]``."""
-    x, y, z, w = q_xyzw
-    return np.array([
-        [1 - 2 * (y * y + z * z), 2 * (x * y - z * w), 2 * (x * z + y * w)],
-        [2 * (x * y + z * w), 1 - 2 * (x * x + z * z), 2 * (y * z - x * w)],
-        [2 * (x * z - y * w), 2 * (y * z + x * w), 1 - 2 * (x * x + y * y)],
-    ])
+    return np.array(quat_to_axes(q_xyzw)).T
 
 
 def matrix_to_quat(rotation) -> np.ndarray:
