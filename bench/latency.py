@@ -3,16 +3,22 @@
     source env.sh
     python bench/latency.py [--rates 100 500] [--duration 10] [--domain-id N]
 
-The controller runs as its own OS process (the installed executable, shipped parameters,
-wall clock); this process publishes poses at each rate from a pacing thread and receives the
-controller's ``controller_state``, which carries the pose's stamp: the rates received just before a state
-are that pose's answer (the controller publishes them first). The pose keeps the controller in
-ORIENT under the fuzzy-PI stage of the proposed law (the costliest step). Poses the
-controller could not keep up with are dropped by its keep-last queue, not queued: "answered"
-counts them. Prints,
-per rate: median and 99th percentile of the latency, the controller's CPU time per pose
-(from /proc), and a backlog check (answers == poses, and the latency of the last fifth of
-the run against the first). Target on loopback: median < 1 ms, p99 < 5 ms. Not a test.
+Two subjects, one after the other in the same run: a plain rclpy relay
+(``bench/plain_relay.py``: the stock executor, message objects, no control work; the floor
+of any Python node on this machine at this moment) and the controller (the installed
+executable, shipped parameters, wall clock). This process publishes poses at each rate from a
+pacing thread and receives ``flagella_rates`` and ``controller_state``, which carries the
+pose's stamp: the rates received just before a state are that pose's answer (both subjects
+publish them first). Latency is taken at the DDS receipt of the rates in this process
+(``MessageInfo.received_timestamp``, the system clock, as the publish time) and, in its own
+column, at this process's callback, which adds this process's executor. The pose keeps the
+controller in ORIENT under the fuzzy-PI stage of the proposed law (the costliest step).
+Poses a subject could not keep up with are dropped by its keep-last queue, not queued:
+"answered" counts them. Prints, per subject and rate: median, 99th percentile and maximum
+of the latency, the subject's CPU time per pose (from /proc), and a backlog check (answers ==
+poses, and the latency of the last fifth of the run against the first); then the
+controller's figures as ratios to the relay's. Target on loopback: median < 1 ms, p99 < 5 ms.
+Not a test.
 """
 
 from __future__ import annotations
@@ -114,6 +120,7 @@ def measure(rate_hz: float, duration_s: float, controller_pid: int, context):
                 return
             if k == warmup:
                 with lock:
+                    by_stamp.clear()  # answers to warm-up poses from now on are not counted
                     rates_latency.clear()
                     rates_callback_latency.clear()
                     state_latency.clear()
