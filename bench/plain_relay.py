@@ -18,40 +18,32 @@ sys.path.insert(0, str(ROOT / "helix_control"))
 
 
 def main() -> int:
-    import rclpy
     from geometry_msgs.msg import PoseStamped
     from helix_msgs.msg import ControllerState
     from helix_msgs.msg import Goal as GoalMsg
-    from rclpy.executors import ExternalShutdownException
     from rclpy.node import Node
     from std_msgs.msg import Float64MultiArray
 
     from helix_control.conversions import rates_to_msg
-    from helix_control.node_main import use_low_latency_environment
+    from helix_control.node_main import run_node
     from helix_control.qos import GOAL_QOS, POSE_QOS, RATES_QOS, STATE_QOS
 
-    use_low_latency_environment()
-    rclpy.init()
-    node = Node("plain_relay", namespace="helix")
-    rates_pub = node.create_publisher(Float64MultiArray, "flagella_rates", RATES_QOS)
-    state_pub = node.create_publisher(ControllerState, "controller_state", STATE_QOS)
+    def make_relay() -> Node:
+        node = Node("plain_relay", namespace="helix")
+        rates_pub = node.create_publisher(Float64MultiArray, "flagella_rates", RATES_QOS)
+        state_pub = node.create_publisher(ControllerState, "controller_state", STATE_QOS)
 
-    def answer(pose: PoseStamped) -> None:
-        rates_pub.publish(rates_to_msg((0.0, 0.0, 0.0)))
-        state = ControllerState()
-        state.header = pose.header
-        state_pub.publish(state)
+        def answer(pose: PoseStamped) -> None:
+            rates_pub.publish(rates_to_msg((0.0, 0.0, 0.0)))
+            state = ControllerState()
+            state.header = pose.header
+            state_pub.publish(state)
 
-    node.create_subscription(PoseStamped, "pose", answer, POSE_QOS)
-    node.create_subscription(GoalMsg, "goal", lambda _goal: None, GOAL_QOS)
-    try:
-        rclpy.spin(node)
-    except (KeyboardInterrupt, ExternalShutdownException):
-        pass
-    finally:
-        node.destroy_node()
-        rclpy.try_shutdown()
-    return 0
+        node.create_subscription(PoseStamped, "pose", answer, POSE_QOS)
+        node.create_subscription(GoalMsg, "goal", lambda _goal: None, GOAL_QOS)
+        return node
+
+    return run_node(make_relay, "plain_relay")  # the helix nodes' environment and spin
 
 
 if __name__ == "__main__":
