@@ -222,16 +222,23 @@ def test_fig6_mission_and_outage_behind_a_camera_like_localizer(ros_context, ros
             assert fault.fault_reason.startswith("stale pose"), fault.fault_reason
             assert "pose_timeout_s" in fault.fault_reason, fault.fault_reason  # sim-time one
             assert list(fault.rates_hz) == [0.0, 0.0, 0.0]
-            last_frame_receipt = max(t for t, _ in recorder.frames
-                                     if t <= recorder.states[fault_index][0])
-            reaction_s = _stamp(fault) - last_frame_receipt
-            report.append(f"outage: last frame received at {last_frame_receipt:.3f} s, FAULT "
-                          f"'{fault.fault_reason}' at {_stamp(fault):.3f} s: {reaction_s:.3f} "
-                          f"s later (pose_timeout_s {POSE_TIMEOUT_S:g})")
-            # Not early (the controller's own receipt may precede the probe's by a /clock
-            # step or two), and not later than the watchdog period plus a margin.
-            assert POSE_TIMEOUT_S - 0.02 <= reaction_s <= POSE_TIMEOUT_S + WATCHDOG_PERIOD_S \
-                + FAULT_MARGIN_S, report
+            last_receipt, last_frame = max(
+                ((t, m) for t, m in recorder.frames if t <= recorder.states[fault_index][0]),
+                key=lambda frame: frame[0])
+            reaction_s = _stamp(fault) - last_receipt
+            since_stamp_s = _stamp(fault) - _stamp(last_frame)
+            report.append(f"outage: last frame (stamped {_stamp(last_frame):.3f} s) received at "
+                          f"{last_receipt:.3f} s, FAULT '{fault.fault_reason}' at "
+                          f"{_stamp(fault):.3f} s: {reaction_s:.3f} s after the receipt, "
+                          f"{since_stamp_s:.3f} s after the stamp (pose_timeout_s "
+                          f"{POSE_TIMEOUT_S:g})")
+            # Not early: the controller received the last frame after its stamp, so the FAULT
+            # comes at least pose_timeout_s after that stamp (less a /clock step of the
+            # controller's clock). The probe's own receipt is no bound here: a loaded probe
+            # records it late. Not late: within the watchdog period plus a margin of the
+            # probe's receipt, which can only be later than the controller's.
+            assert since_stamp_s >= POSE_TIMEOUT_S - 0.02, report
+            assert reaction_s <= POSE_TIMEOUT_S + WATCHDOG_PERIOD_S + FAULT_MARGIN_S, report
             late = [m for _, m in recorder.frames[frames_before:]
                     if outage_start <= _stamp(m) < outage_start + OUTAGE_S]
             assert not late, "no frame is stamped inside the outage"
