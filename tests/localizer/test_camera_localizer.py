@@ -39,7 +39,9 @@ REAL_TIME_FACTOR = 1.0
 TICK_RATE_HZ = 250.0
 CAMERA = {"rate_hz": 30.0, "position_noise_m": 2e-6, "angle_noise_rad": 0.002,
           "latency_min_s": 0.020, "latency_max_s": 0.050, "drop_probability": 0.05, "seed": 1}
-POSE_TIMEOUT_S = 0.25         # the controller's default
+# Twice the controller's default (0.25 s): on the 2-core CI machine a process of the graph
+# once stalled long enough (0.28 s without a frame) to fault the mission at the default.
+POSE_TIMEOUT_S = 0.5
 WATCHDOG_PERIOD_S = 0.05      # min(0.05, pose_timeout_s / 4)
 FAULT_MARGIN_S = 0.25         # sim time, for message delivery and /clock steps
 OUTAGE_S = 1.5
