@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import os
+import time
 from typing import Callable
 
 import rclpy
@@ -26,13 +27,30 @@ def use_low_latency_environment() -> None:
         os.environ.setdefault(name, value)
 
 
+#: How long a ``RuntimeError`` out of ``spin`` may wait for rclpy's signal handling to shut the
+#: context down (then it was a Ctrl-C or SIGTERM, see :func:`run_node`).
+_SIGNAL_SHUTDOWN_WAIT_S = 1.0
+
+
+def _shut_down_within(context, timeout_s: float) -> bool:
+    deadline = time.monotonic() + timeout_s
+    while context.ok():
+        if time.monotonic() > deadline:
+            return False
+        time.sleep(0.01)
+    return True
+
+
 def run_node(make_node: Callable[[], Node], name: str, args=None) -> int:
     """``rclpy.init``, build the node, spin it until Ctrl-C or shutdown, destroy it, shut down.
 
     A ``ValueError`` from the node's constructor (an invalid parameter file or ``-p``
     override) is one fatal log line under ``name`` and exit status 2, not a traceback.
     On Jazzy ``with rclpy.init():`` does not work, hence the explicit init/shutdown.
-    The process gets :data:`LOW_LATENCY_ENVIRONMENT` first.
+    The process gets :data:`LOW_LATENCY_ENVIRONMENT` first. A Ctrl-C or SIGTERM that lands
+    while rclpy converts a message to Python comes out of pybind11 as ``RuntimeError``
+    ("Unable to convert call argument") instead of ``KeyboardInterrupt``; when rclpy's signal
+    handling has shut the context down by then (within 1 s), that is a normal stop too.
 
     Returns
     -------
@@ -51,6 +69,9 @@ def run_node(make_node: Callable[[], Node], name: str, args=None) -> int:
         rclpy.spin(node)
     except (KeyboardInterrupt, ExternalShutdownException):
         pass
+    except RuntimeError:
+        if not _shut_down_within(node.context, _SIGNAL_SHUTDOWN_WAIT_S):
+            raise
     finally:
         node.destroy_node()
         rclpy.try_shutdown()

@@ -162,7 +162,7 @@ def test_bridge_process_leaves_a_complete_recording_when_signalled(ros_context, 
         child.stop(signal.SIGKILL)
         executor.shutdown()
         node.destroy_node()
-    assert returncode == 0, child.lines
+    assert returncode == 0, "\n".join(child.lines)
     rec = read_recording(path)
     assert rec.has_footer, "no footer: the recording was not closed on the signal"
     assert rec.blueprints >= 1
