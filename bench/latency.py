@@ -167,17 +167,19 @@ def measure(rate_hz: float, duration_s: float, controller_pid: int, context):
     }
 
 
-def _run_subject(command, options, context_factory):
-    """Start ``command``, measure every rate against it, stop it; the results per rate."""
+def _run_subject(command, options):
+    """Start ``command``, measure every rate against it (in a context of its own), stop it;
+    the results per rate."""
     import signal
 
+    import rclpy
+
     process = subprocess.Popen(command, env=dict(os.environ, PYTHONUNBUFFERED="1"))
-    context = context_factory()
+    context = rclpy.Context()
+    rclpy.init(context=context, domain_id=options.domain_id)
     try:
         return [measure(rate, options.duration, process.pid, context) for rate in options.rates]
     finally:
-        import rclpy
-
         rclpy.try_shutdown(context=context)
         process.send_signal(signal.SIGINT)
         try:
@@ -201,8 +203,6 @@ def main(argv=None) -> int:
 
     import signal
 
-    import rclpy
-
     from helix_control.node_main import use_low_latency_environment
 
     def on_term(signum, _frame):  # run the finally blocks (stop the subject) on SIGTERM too
@@ -210,11 +210,6 @@ def main(argv=None) -> int:
 
     signal.signal(signal.SIGTERM, on_term)
     use_low_latency_environment()  # this process is the pose source, like the simulator
-
-    def new_context():
-        context = rclpy.Context()
-        rclpy.init(context=context, domain_id=options.domain_id)
-        return context
 
     controller_exe = ROOT / "ros2_ws/install/helix_control/lib/helix_control/controller"
     config = ROOT / "ros2_ws/install/helix_control/share/helix_control/config/controller.yaml"
@@ -224,7 +219,7 @@ def main(argv=None) -> int:
                        "-p", "pose_timeout_s:=5.0", "-p", "wall_pose_timeout_s:=0.0",
                        "--log-level", "warn"],
     }
-    results = {name: _run_subject(command, options, new_context)
+    results = {name: _run_subject(command, options)
                for name, command in subjects.items()}
     print(f"pose -> flagella_rates across processes (loopback, Fast DDS "
           f"{os.environ.get('RMW_FASTRTPS_PUBLICATION_MODE', 'default')} publication, "

@@ -248,23 +248,11 @@ class ControllerNode(Node):
 
     @_serialized
     def goal_callback(self, msg: GoalMsg) -> None:
-        try:
-            self._check_frame("goal", msg.header.frame_id)
-            goal = goal_from_msg(msg)
-        except ValueError as error:
-            self._fault("goal", f"{_GOAL_REJECTED}{error}")
-            return
-        self._accept_goal(goal, "goal")
+        self._receive_goal("goal", msg, goal_from_msg)
 
     @_serialized
     def goal_pose_callback(self, msg: PoseStamped) -> None:
-        try:
-            self._check_frame("goal_pose", msg.header.frame_id)
-            goal = goal_from_pose_msg(msg)
-        except ValueError as error:
-            self._fault("goal", f"{_GOAL_REJECTED}{error}")
-            return
-        self._accept_goal(goal, "goal_pose")
+        self._receive_goal("goal_pose", msg, goal_from_pose_msg)
 
     @_serialized
     def cancel_callback(self, request, response):
@@ -322,6 +310,16 @@ class ControllerNode(Node):
         world = self._values["world_frame"]
         if frame_id != world:
             raise ValueError(f"{what} frame '{frame_id}' is not the world frame '{world}'")
+
+    def _receive_goal(self, source: str, msg, to_goal) -> None:
+        """Check ``msg``'s frame, convert it with ``to_goal``, then :meth:`_accept_goal`."""
+        try:
+            self._check_frame(source, msg.header.frame_id)
+            goal = to_goal(msg)
+        except ValueError as error:
+            self._fault("goal", f"{_GOAL_REJECTED}{error}")
+            return
+        self._accept_goal(goal, source)
 
     def _accept_goal(self, goal: Goal, source: str) -> None:
         low, high = self._values["workspace_min_m"], self._values["workspace_max_m"]

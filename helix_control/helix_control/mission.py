@@ -451,8 +451,8 @@ class Mission:
                 if approach_error > params.reacquire_factor * angle_tolerance_rad:
                     self._enter(Stage.ORIENT)
                     continue
-                return self._output(_ZERO3, "none", approach_error, distance, _ZERO3,
-                                    (0.0, 0.0))
+                return self._output((0.0, 0.0, 0.0), "none", approach_error, distance,
+                                    (0.0, 0.0, 0.0), (0.0, 0.0))
             if stage == Stage.ORIENT:
                 if approach_error <= angle_tolerance_rad:
                     self._enter(Stage.HOLD)
@@ -496,7 +496,10 @@ class Mission:
         return self.fault("mission stage machine did not settle")  # pragma: no cover
 
     def _output(self, rates, law, heading, distance, errors, gains) -> MissionOutput:
-        return MissionOutput(rates_hz=np.array(rates, dtype=float), stage=self.stage, law=law,
-                             mode=self._params.mode, heading_error_rad=float(heading),
-                             distance_m=float(distance), errors=np.array(errors, dtype=float),
-                             kp=float(gains[0]), ki=float(gains[1]))
+        """``rates`` and ``errors``: float tuples, or fresh arrays from a law (kept, not
+        copied again)."""
+        return MissionOutput(rates_hz=np.asarray(rates, dtype=float), stage=self.stage,
+                             law=law, mode=self._params.mode, heading_error_rad=float(heading),
+                             distance_m=float(distance),
+                             errors=np.asarray(errors, dtype=float), kp=float(gains[0]),
+                             ki=float(gains[1]))
