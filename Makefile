@@ -6,12 +6,12 @@ PYTHON ?= python3
 ROUTE := $(if $(filter jazzy,$(ROS_DISTRO)),native,pypi)
 VENV_STAMP := .venv/.helix-installed-$(ROUTE)
 BUILD_STAMP := ros2_ws/install/.helix-built
-PACKAGE_SOURCES := $(shell find helix_msgs helix_sim helix_control -type f \
+PACKAGE_SOURCES := $(shell find helix_* -type f \
 	! -path '*/__pycache__/*' ! -name '*.pyc' 2>/dev/null)
 REQUIREMENTS := $(if $(filter native,$(ROUTE)),requirements/python-native.txt requirements/rerun-native.txt,\
 	requirements/ros-jazzy-pypi.txt requirements/python.txt requirements/constraints.txt)
 
-.PHONY: setup demo test bench clean
+.PHONY: setup demo test lint clean
 
 setup: $(BUILD_STAMP)
 
@@ -28,6 +28,10 @@ demo: setup
 # The whole test suite (PYTEST_ARGS: extra pytest options, e.g. PYTEST_ARGS="-k fuzzy").
 test: setup
 	@HELIX_REQUIRE_ROS=1 tools/in_env.sh python -m pytest $(PYTEST_ARGS)
+
+# Lint, format check and types (configured in pyproject.toml); zero findings, run by CI.
+lint: $(VENV_STAMP)
+	@tools/in_env.sh sh -c 'ruff check . && ruff format --check . && mypy'
 
 clean:
 	rm -rf ros2_ws/build ros2_ws/install ros2_ws/log

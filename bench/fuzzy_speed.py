@@ -13,19 +13,16 @@ lookups, plus the rest of the fuzzy-PI update), with the ratios against skfuzzy.
 from __future__ import annotations
 
 import math
-import os
 import sys
 import time
 import warnings
 
-ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
-sys.path[:0] = [os.path.join(ROOT, "helix_control"), os.path.join(ROOT, "helix_sim")]
+import numpy as np
+import source_paths  # noqa: F401  (the helix sources on sys.path)
 
-import numpy as np  # noqa: E402
-
-from helix_control.fuzzy import FuzzySpec, GainSurface, control_system, exact_gains  # noqa: E402
-from helix_control.geometry import helix_errors  # noqa: E402
-from helix_control.mission import MissionParams, build_law  # noqa: E402
+from helix_control.fuzzy import FuzzySpec, GainSurface, control_system, exact_gains
+from helix_control.geometry import helix_errors
+from helix_control.mission import MissionParams, build_law
 
 
 def _per_call(function, inputs, repeat=1):
@@ -45,8 +42,12 @@ def main() -> int:
     spec_min = FuzzySpec(implication="min")
     spec_product = FuzzySpec()
     rng = np.random.default_rng(0)
-    pairs = list(zip(rng.uniform(0, spec_min.error_max, 200),
-                     rng.uniform(-1, 1, 200) * spec_min.error_rate_max_per_s))
+    pairs = list(
+        zip(
+            rng.uniform(0, spec_min.error_max, 200),
+            rng.uniform(-1, 1, 200) * spec_min.error_rate_max_per_s,
+        )
+    )
 
     simulation = ctrl.ControlSystemSimulation(control_system(spec_min), cache=False)
 
@@ -64,8 +65,10 @@ def main() -> int:
 
     # A full fuzzy-PI control step: filter, two lookups (both gains each), PI, saturation.
     law = build_law(MissionParams(law="fuzzy_pi"))
-    errors = [helix_errors(np.eye(3), [1.0, 1e-3 * math.cos(a), 1e-3 * math.sin(a)])
-              for a in rng.uniform(0, 2 * math.pi, 200)]
+    errors = [
+        helix_errors(np.eye(3), [1.0, 1e-3 * math.cos(a), 1e-3 * math.sin(a)])
+        for a in rng.uniform(0, 2 * math.pi, 200)
+    ]
     law.update(errors[0], 0.0)
     t_step = _per_call(lambda e: law.update(e, 0.01), [(e,) for e in errors] * 50, repeat=3)
     t_two_lookups = 2 * t_lookup
@@ -81,8 +84,10 @@ def main() -> int:
     print(f"{'what':<58} {'per call':>12} {'vs skfuzzy':>11}")
     for label, seconds in rows:
         print(f"{label:<58} {seconds * 1e6:>9.1f} us {t_skfuzzy / seconds:>10.0f}x")
-    print(f"fast path budget: full control step {t_step * 1e6:.1f} us "
-          f"({'within' if t_step <= 20e-6 else 'OVER'} the 20 us budget)")
+    print(
+        f"fast path budget: full control step {t_step * 1e6:.1f} us "
+        f"({'within' if t_step <= 20e-6 else 'OVER'} the 20 us budget)"
+    )
     return 0
 
 

@@ -12,15 +12,13 @@ fuzzy surface (its one-off cost is printed too). Also prints, for scale, what on
 
 from __future__ import annotations
 
-import os
 import sys
 import time
 import warnings
 
-ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
-sys.path[:0] = [os.path.join(ROOT, "helix_control"), os.path.join(ROOT, "helix_sim")]
+import source_paths  # noqa: F401  (the helix sources on sys.path)
 
-from helix_sim.experiments import resolve, run_setup  # noqa: E402
+from helix_experiments.experiments import resolve, run_setup
 
 
 def main() -> int:
@@ -38,25 +36,30 @@ def main() -> int:
             best = wall if best is None else min(best, wall)
         simulated = metrics["duration_s"]
         steps = len(trace.time_s)
-        print(f"fig6 {mode}: {simulated:.2f} s simulated, {steps} control steps, "
-              f"{best:.3f} s wall -> {simulated / best:.0f}x real time "
-              f"({best / steps * 1e6:.0f} us per step)")
+        print(
+            f"fig6 {mode}: {simulated:.2f} s simulated, {steps} control steps, "
+            f"{best:.3f} s wall -> {simulated / best:.0f}x real time "
+            f"({best / steps * 1e6:.0f} us per step)"
+        )
 
     from skfuzzy import control as ctrl
 
     from helix_control.fuzzy import FuzzySpec, control_system
 
-    simulation = ctrl.ControlSystemSimulation(control_system(FuzzySpec(implication="min")),
-                                              cache=False)
+    simulation = ctrl.ControlSystemSimulation(
+        control_system(FuzzySpec(implication="min")), cache=False
+    )
     start = time.perf_counter()
     for k in range(50):
         simulation.input["error_abs"] = 0.01 + 1e-4 * k
         simulation.input["error_rate"] = 0.01
         simulation.compute()
     per_call = (time.perf_counter() - start) / 50
-    print(f"for scale: skfuzzy.control takes {per_call * 1e3:.1f} ms a call; two per step "
-          f"would cap a 100 Hz loop at {0.01 / (2 * per_call):.2f}x real time inside the "
-          "fuzzy region")
+    print(
+        f"for scale: skfuzzy.control takes {per_call * 1e3:.1f} ms a call; two per step "
+        f"would cap a 100 Hz loop at {0.01 / (2 * per_call):.2f}x real time inside the "
+        "fuzzy region"
+    )
     return 0
 
 

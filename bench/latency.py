@@ -35,8 +35,6 @@ from pathlib import Path
 os.environ["ROS_AUTOMATIC_DISCOVERY_RANGE"] = "LOCALHOST"
 
 ROOT = Path(__file__).resolve().parents[1]
-for _path in (ROOT / "helix_control", ROOT / "helix_sim"):
-    sys.path.insert(0, str(_path))
 
 
 def _cpu_s(pid: int) -> float:
@@ -52,20 +50,21 @@ def _percentile(values, q):
 def measure(rate_hz: float, duration_s: float, controller_pid: int, context):
     import numpy as np
     from geometry_msgs.msg import PoseStamped
-    from helix_msgs.msg import ControllerState
-    from helix_msgs.msg import Goal as GoalMsg
     from rclpy.executors import SingleThreadedExecutor
     from rclpy.node import Node
     from std_msgs.msg import Float64MultiArray
 
-    from helix_control.conversions import goal_to_msg, pose_to_msg, s_to_stamp, stamp_to_s
+    from helix_control.conversions import goal_to_msg
     from helix_control.mission import Goal
-    from helix_control.qos import GOAL_QOS, POSE_QOS, RATES_QOS, STATE_QOS
+    from helix_msgs.msg import ControllerState
+    from helix_msgs.msg import Goal as GoalMsg
+    from helix_ros.messages import pose_to_msg, s_to_stamp
+    from helix_ros.qos import GOAL_QOS, POSE_QOS, RATES_QOS, STATE_QOS
 
     node = Node(f"latency_bench_{int(rate_hz)}", namespace="helix", context=context)
-    by_stamp: dict[int, int] = {}              # pose stamp [ns] -> publish time [ns]
+    by_stamp: dict[int, int] = {}  # pose stamp [ns] -> publish time [ns]
     rates_latency, rates_callback_latency, state_latency = [], [], []
-    last_rates = [-1, -1]                      # newest flagella_rates: DDS receipt, callback [ns]
+    last_rates = [-1, -1]  # newest flagella_rates: DDS receipt, callback [ns]
     lock = threading.Lock()
 
     def rates_callback(_msg, info):
@@ -96,15 +95,21 @@ def measure(rate_hz: float, duration_s: float, controller_pid: int, context):
             executor.spin_once(timeout_sec=0.02)
         return predicate()
 
-    if not spin_until(lambda: pose_pub.get_subscription_count() > 0
-                      and goal_pub.get_subscription_count() > 0
-                      and node.count_publishers("/helix/flagella_rates") > 0, 20.0):
+    if not spin_until(
+        lambda: (
+            pose_pub.get_subscription_count() > 0
+            and goal_pub.get_subscription_count() > 0
+            and node.count_publishers("/helix/flagella_rates") > 0
+        ),
+        20.0,
+    ):
         raise SystemExit("latency: the controller did not come up")
     # At the goal position, approach 3 degrees off the nose: ORIENT under the fuzzy-PI stage
     # of the proposed law (switch angle 6 degrees), the costliest step.
     angle = math.radians(3.0)
-    goal_pub.publish(goal_to_msg(Goal((0.0, 0.0, 0.0), (math.cos(angle), math.sin(angle), 0.0)),
-                                 "world"))
+    goal_pub.publish(
+        goal_to_msg(Goal((0.0, 0.0, 0.0), (math.cos(angle), math.sin(angle), 0.0)), "world")
+    )
     goal_pub.wait_for_all_acked()
     pose = pose_to_msg(np.zeros(3), (0.0, 0.0, 0.0, 1.0))
     warmup = max(20, int(rate_hz * 0.5))
@@ -153,7 +158,9 @@ def measure(rate_hz: float, duration_s: float, controller_pid: int, context):
     first = sorted(rates_latency[:fifth])[fifth // 2] if received else math.nan
     last = sorted(rates_latency[-fifth:])[fifth // 2] if received else math.nan
     return {
-        "rate_hz": rate_hz, "poses": measured, "rates_received": received,
+        "rate_hz": rate_hz,
+        "poses": measured,
+        "rates_received": received,
         "states_matched": len(state_latency),
         "median_ms": 1e3 * _percentile(rates_latency, 50),
         "p99_ms": 1e3 * _percentile(rates_latency, 99),
@@ -163,7 +170,8 @@ def measure(rate_hz: float, duration_s: float, controller_pid: int, context):
         "state_median_ms": 1e3 * _percentile(state_latency, 50),
         "state_p99_ms": 1e3 * _percentile(state_latency, 99),
         "cpu_per_pose_ms": 1e3 * (cpu["end"] - cpu["start"]) / measured,
-        "first_fifth_median_ms": 1e3 * first, "last_fifth_median_ms": 1e3 * last,
+        "first_fifth_median_ms": 1e3 * first,
+        "last_fifth_median_ms": 1e3 * last,
     }
 
 
@@ -191,19 +199,32 @@ def _run_subject(command, options):
 
 def main(argv=None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
-    parser.add_argument("--rates", nargs="+", type=float, default=[100.0, 500.0],
-                        help="pose rates to measure [Hz] (default 100 500)")
-    parser.add_argument("--duration", type=float, default=10.0,
-                        help="seconds of measurement per rate and subject (default 10)")
-    parser.add_argument("--domain-id", type=int, default=150 + os.getpid() % 80,
-                        help="ROS_DOMAIN_ID (default: 150-229, from the PID, so runs on one "
-                             "machine do not hear each other)")
+    parser.add_argument(
+        "--rates",
+        nargs="+",
+        type=float,
+        default=[100.0, 500.0],
+        help="pose rates to measure [Hz] (default 100 500)",
+    )
+    parser.add_argument(
+        "--duration",
+        type=float,
+        default=10.0,
+        help="seconds of measurement per rate and subject (default 10)",
+    )
+    parser.add_argument(
+        "--domain-id",
+        type=int,
+        default=150 + os.getpid() % 80,
+        help="ROS_DOMAIN_ID (default: 150-229, from the PID, so runs on one "
+        "machine do not hear each other)",
+    )
     options = parser.parse_args(argv)
     os.environ["ROS_DOMAIN_ID"] = str(options.domain_id)
 
     import signal
 
-    from helix_control.node_main import use_low_latency_environment
+    from helix_ros.node_main import use_low_latency_environment
 
     def on_term(signum, _frame):  # run the finally blocks (stop the subject) on SIGTERM too
         raise KeyboardInterrupt
@@ -215,18 +236,30 @@ def main(argv=None) -> int:
     config = ROOT / "ros2_ws/install/helix_control/share/helix_control/config/controller.yaml"
     subjects = {
         "plain rclpy relay": [sys.executable, str(ROOT / "bench/plain_relay.py")],
-        "controller": [str(controller_exe), "--ros-args", "--params-file", str(config),
-                       "-p", "pose_timeout_s:=5.0", "-p", "wall_pose_timeout_s:=0.0",
-                       "--log-level", "warn"],
+        "controller": [
+            str(controller_exe),
+            "--ros-args",
+            "--params-file",
+            str(config),
+            "-p",
+            "pose_timeout_s:=5.0",
+            "-p",
+            "wall_pose_timeout_s:=0.0",
+            "--log-level",
+            "warn",
+        ],
     }
-    results = {name: _run_subject(command, options)
-               for name, command in subjects.items()}
-    print(f"pose -> flagella_rates across processes (loopback, Fast DDS "
-          f"{os.environ.get('RMW_FASTRTPS_PUBLICATION_MODE', 'default')} publication, "
-          f"{os.cpu_count()} cores, load {os.getloadavg()[0]:.2f}), {options.duration:g} s per "
-          "rate; latency to the DDS receipt in this process, and to its callback")
-    print("| subject | pose rate | poses | answered | median | p99 | max | callback p50/p99 | "
-          "state p50/p99 | CPU/pose | backlog (median first/last fifth) |")
+    results = {name: _run_subject(command, options) for name, command in subjects.items()}
+    print(
+        f"pose -> flagella_rates across processes (loopback, Fast DDS "
+        f"{os.environ.get('RMW_FASTRTPS_PUBLICATION_MODE', 'default')} publication, "
+        f"{os.cpu_count()} cores, load {os.getloadavg()[0]:.2f}), {options.duration:g} s per "
+        "rate; latency to the DDS receipt in this process, and to its callback"
+    )
+    print(
+        "| subject | pose rate | poses | answered | median | p99 | max | callback p50/p99 | "
+        "state p50/p99 | CPU/pose | backlog (median first/last fifth) |"
+    )
     print("|---|---|---|---|---|---|---|---|---|---|---|")
     for name, rows in results.items():
         for r in rows:
@@ -234,18 +267,22 @@ def main(argv=None) -> int:
             backlog = "GROWING" if growing else "none"
             if r["rates_received"] < r["poses"]:
                 backlog += f", {r['poses'] - r['rates_received']} poses dropped"
-            print(f"| {name} | {r['rate_hz']:g} Hz | {r['poses']} | {r['rates_received']} | "
-                  f"{r['median_ms']:.3f} ms | {r['p99_ms']:.3f} ms | {r['max_ms']:.2f} ms | "
-                  f"{r['callback_median_ms']:.3f}/{r['callback_p99_ms']:.3f} ms | "
-                  f"{r['state_median_ms']:.3f}/{r['state_p99_ms']:.3f} ms | "
-                  f"{r['cpu_per_pose_ms']:.3f} ms | {backlog} "
-                  f"({r['first_fifth_median_ms']:.3f}/{r['last_fifth_median_ms']:.3f} ms) |")
+            print(
+                f"| {name} | {r['rate_hz']:g} Hz | {r['poses']} | {r['rates_received']} | "
+                f"{r['median_ms']:.3f} ms | {r['p99_ms']:.3f} ms | {r['max_ms']:.2f} ms | "
+                f"{r['callback_median_ms']:.3f}/{r['callback_p99_ms']:.3f} ms | "
+                f"{r['state_median_ms']:.3f}/{r['state_p99_ms']:.3f} ms | "
+                f"{r['cpu_per_pose_ms']:.3f} ms | {backlog} "
+                f"({r['first_fifth_median_ms']:.3f}/{r['last_fifth_median_ms']:.3f} ms) |"
+            )
     baseline, controller = results["plain rclpy relay"], results["controller"]
     for base, ours in zip(baseline, controller):
-        print(f"{ours['rate_hz']:g} Hz: controller / plain relay = "
-              f"{ours['median_ms'] / base['median_ms']:.2f} (median), "
-              f"{ours['p99_ms'] / base['p99_ms']:.2f} (p99), "
-              f"{ours['cpu_per_pose_ms'] / base['cpu_per_pose_ms']:.2f} (CPU per pose)")
+        print(
+            f"{ours['rate_hz']:g} Hz: controller / plain relay = "
+            f"{ours['median_ms'] / base['median_ms']:.2f} (median), "
+            f"{ours['p99_ms'] / base['p99_ms']:.2f} (p99), "
+            f"{ours['cpu_per_pose_ms'] / base['cpu_per_pose_ms']:.2f} (CPU per pose)"
+        )
     return 0
 
 

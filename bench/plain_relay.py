@@ -10,23 +10,21 @@ like the controller. Not a test.
 from __future__ import annotations
 
 import os
-import sys
 from pathlib import Path
 
 ROOT = Path(__file__).resolve().parents[1]
-sys.path.insert(0, str(ROOT / "helix_control"))
 
 
 def main() -> int:
     from geometry_msgs.msg import PoseStamped
-    from helix_msgs.msg import ControllerState
-    from helix_msgs.msg import Goal as GoalMsg
     from rclpy.node import Node
     from std_msgs.msg import Float64MultiArray
 
-    from helix_control.conversions import rates_to_msg
-    from helix_control.node_main import run_node
-    from helix_control.qos import GOAL_QOS, POSE_QOS, RATES_QOS, STATE_QOS
+    from helix_msgs.msg import ControllerState
+    from helix_msgs.msg import Goal as GoalMsg
+    from helix_ros.messages import rates_to_msg
+    from helix_ros.node_main import run_node
+    from helix_ros.qos import GOAL_QOS, POSE_QOS, RATES_QOS, STATE_QOS
 
     def make_relay() -> Node:
         node = Node("plain_relay", namespace="helix")

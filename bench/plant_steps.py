@@ -12,23 +12,26 @@ sensor model, and calls measure() after each step.
 from __future__ import annotations
 
 import argparse
-import pathlib
 import platform
-import sys
 import time
 
-ROOT = pathlib.Path(__file__).resolve().parents[1]
-sys.path[:0] = [str(ROOT / "helix_sim"), str(ROOT / "helix_control")]
+import numpy as np
+import source_paths  # noqa: F401  (the helix sources on sys.path)
 
-import numpy as np  # noqa: E402
+from helix_sim.params import config_from_overrides
+from helix_sim.plant import Plant
 
-from helix_sim.params import config_from_overrides  # noqa: E402
-from helix_sim.plant import Plant  # noqa: E402
-
-ALL_ON = {"flow_mps": (1e-6, 0, 0), "disturbance_omega_radps": (0, 0.01, 0),
-          "thrust_efficiency": (1, 0.9, 1.1), "brownian_translation_m2ps": 1e-12,
-          "brownian_rotation_rad2ps": 1e-3, "actuator_time_constant_s": 0.02,
-          "position_noise_m": 1e-6, "angle_noise_rad": 1e-3, "latency_s": 0.02}
+ALL_ON = {
+    "flow_mps": (1e-6, 0, 0),
+    "disturbance_omega_radps": (0, 0.01, 0),
+    "thrust_efficiency": (1, 0.9, 1.1),
+    "brownian_translation_m2ps": 1e-12,
+    "brownian_rotation_rad2ps": 1e-3,
+    "actuator_time_constant_s": 0.02,
+    "position_noise_m": 1e-6,
+    "angle_noise_rad": 1e-3,
+    "latency_s": 0.02,
+}
 
 
 def steps_per_second(overrides: dict, steps: int, measure: bool) -> float:
@@ -49,10 +52,14 @@ def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--steps", type=int, default=20000)
     steps = parser.parse_args().steps
-    print("command: .venv/bin/python bench/plant_steps.py"
-          + (f" --steps {steps}" if steps != 20000 else ""))
-    print(f"python {platform.python_version()}, numpy {np.__version__}, {platform.machine()}, "
-          f"{steps} steps per run, best of 3")
+    print(
+        "command: .venv/bin/python bench/plant_steps.py"
+        + (f" --steps {steps}" if steps != 20000 else "")
+    )
+    print(
+        f"python {platform.python_version()}, numpy {np.__version__}, {platform.machine()}, "
+        f"{steps} steps per run, best of 3"
+    )
     for model in ("rigid", "euler"):
         for label, overrides, measure in (("nominal", {}, False), ("all on", ALL_ON, True)):
             rate = steps_per_second({"model": model, **overrides}, steps, measure)

@@ -22,13 +22,17 @@ WORKDIR /helix
 # System dependencies from the packages' manifests (rosdep keys: python3-numpy, -scipy,
 # -networkx, -matplotlib, -yaml, -pytest, ...), and pip.
 COPY helix_msgs/package.xml helix_msgs/package.xml
-COPY helix_control/package.xml helix_control/package.xml
+COPY helix_core/package.xml helix_core/package.xml
+COPY helix_ros/package.xml helix_ros/package.xml
 COPY helix_sim/package.xml helix_sim/package.xml
+COPY helix_control/package.xml helix_control/package.xml
+COPY helix_rerun/package.xml helix_rerun/package.xml
+COPY helix_experiments/package.xml helix_experiments/package.xml
 # hadolint ignore=DL3008
 RUN apt-get update \
     && apt-get install -y --no-install-recommends python3-pip \
     && rosdep update --rosdistro "$ROS_DISTRO" \
-    && rosdep install --from-paths helix_msgs helix_control helix_sim --ignore-src -y \
+    && rosdep install --from-paths helix_* --ignore-src -y \
         --rosdistro "$ROS_DISTRO" \
     && rm -rf /var/lib/apt/lists/*
 
@@ -41,7 +45,7 @@ RUN python3 -m pip install --ignore-installed -r requirements/python-native.txt 
     && python3 -m pip install --ignore-installed --no-deps -r requirements/rerun-native.txt \
     && python3 -c "import numpy, skfuzzy, rerun; assert numpy.__version__ < '2', numpy.__version__"
 
-# The sources (ros2_ws/src links to the three packages) and the build.
+# The sources (ros2_ws/src links to the packages) and the build.
 COPY . /helix
 WORKDIR /helix/ros2_ws
 RUN . "/opt/ros/$ROS_DISTRO/setup.sh" \

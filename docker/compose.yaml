@@ -31,7 +31,7 @@ services:
     <<: *helix
     # The gRPC data server must bind all interfaces of the container for the published port
     # to reach it; the web viewer page then connects to it at 127.0.0.1:9876 on your side.
-    command: [helix, run, helix_control, rerun_bridge, --ros-args, -r, __ns:=/helix,
+    command: [helix, run, helix_rerun, rerun_bridge, --ros-args, -r, __ns:=/helix,
               -p, use_sim_time:=true, -p, sink:=serve, -p, serve_bind_ip:=0.0.0.0,
               -p, web_port:=9090, -p, grpc_port:=9876]
     ports:

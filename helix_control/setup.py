@@ -18,13 +18,12 @@ setup(
     zip_safe=True,
     maintainer="helix developers",
     maintainer_email="helix@example.com",
-    description="Staged P / fuzzy-PI controller of the helix microrobot, goal command, Rerun bridge.",
+    description="Staged P / fuzzy-PI controller of the helix microrobot, goal command.",
     license="Apache-2.0",
     entry_points={
         "console_scripts": [
             "controller = helix_control.controller_node:main",
             "goal = helix_control.goal_command:main",
-            "rerun_bridge = helix_control.rerun_bridge_node:main",
         ],
     },
 )

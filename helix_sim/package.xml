@@ -3,7 +3,7 @@
 <package format="3">
   <name>helix_sim</name>
   <version>0.1.0</version>
-  <description>Simulated three-flagella helical microrobot: plant (resistive-force theory, rigid-body kinematics, disturbances, sensing), the simulator node, headless experiments and paper figures.</description>
+  <description>Simulated three-flagella helical microrobot: plant (resistive-force theory, rigid-body kinematics, disturbances, sensing), the simulator node, the camera stand-in and the open_loop command.</description>
   <maintainer email="helix@example.com">helix developers</maintainer>
   <license>Apache-2.0</license>
 
@@ -13,15 +13,12 @@
   <exec_depend>std_srvs</exec_depend>
   <exec_depend>builtin_interfaces</exec_depend>
   <exec_depend>helix_msgs</exec_depend>
-  <exec_depend>helix_control</exec_depend>
+  <exec_depend>helix_core</exec_depend>
+  <exec_depend>helix_ros</exec_depend>
   <exec_depend>rosgraph_msgs</exec_depend>
   <exec_depend>python3-numpy</exec_depend>
   <exec_depend>python3-scipy</exec_depend>
-  <exec_depend>python3-networkx</exec_depend>
-  <exec_depend>python3-packaging</exec_depend>
-  <exec_depend>python3-matplotlib</exec_depend>
   <exec_depend>python3-yaml</exec_depend>
-  <!-- scikit-fuzzy (used through helix_control) has no rosdep key: make setup installs them (requirements/python-native.txt and rerun-native.txt on a native install) -->
 
   <test_depend>python3-pytest</test_depend>
 

@@ -17,15 +17,13 @@ setup(
     zip_safe=True,
     maintainer="helix developers",
     maintainer_email="helix@example.com",
-    description="Simulated three-flagella helical microrobot: plant, simulator node, experiments.",
+    description="Simulated helix microrobot: plant core, simulator and camera nodes, open_loop.",
     license="Apache-2.0",
     entry_points={
         "console_scripts": [
             "simulator = helix_sim.simulator_node:main",
             "camera_standin = helix_sim.camera_standin_node:main",
             "open_loop = helix_sim.open_loop:main",
-            "experiment = helix_sim.experiment:main",
-            "paper_figures = helix_sim.paper_figures:main",
         ],
     },
 )

@@ -1,5 +1,5 @@
 #!/usr/bin/env bash
-# colcon build of ros2_ws (helix_msgs, helix_control, helix_sim) against the venv or the
+# colcon build of ros2_ws (the packages ros2_ws/src links to) against the venv or the
 # sourced native ROS 2. Called by `make` only when a package source changed.
 set -euo pipefail
 root=$(cd "$(dirname "$0")/.." && pwd)

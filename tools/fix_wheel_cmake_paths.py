@@ -42,8 +42,11 @@ def main(argv: list[str]) -> int:
     share = pathlib.Path(argv[1]) / "share"
     python_include = sysconfig.get_paths()["include"]
     if not (pathlib.Path(python_include) / "Python.h").is_file():
-        print(f"Python.h not found in {python_include}: install this Python's development "
-              "headers (Debian: python3-dev) to build helix_msgs.", file=sys.stderr)
+        print(
+            f"Python.h not found in {python_include}: install this Python's development "
+            "headers (Debian: python3-dev) to build helix_msgs.",
+            file=sys.stderr,
+        )
         return 1
     changed = sum(
         fix_file(path, python_include, numpy.get_include())

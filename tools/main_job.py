@@ -72,6 +72,7 @@ class Interrupted(Exception):
 
 # -- options -------------------------------------------------------------------------------
 
+
 class _Parser(argparse.ArgumentParser):
     def error(self, message):
         raise UsageError(message)
@@ -81,45 +82,96 @@ def build_parser() -> argparse.ArgumentParser:
     parser = _Parser(
         prog="main_job",
         description="Fly the Fig. 6 mission (or another goal) through the simulator, "
-                    "controller and Rerun bridge nodes; print a summary; write a recording.",
+        "controller and Rerun bridge nodes; print a summary; write a recording.",
         epilog="Plant, disturbance, sensor and mission parameter names: "
-               "`experiment --help` (same --param NAME=VALUE).")
-    parser.add_argument("--position", nargs=3, type=float, metavar=("X", "Y", "Z"),
-                        default=None, help="goal position [m] (default Fig. 6: "
-                        "-0.010 -0.015 0.020)")
-    parser.add_argument("--approach", nargs=3, type=float, metavar=("x", "y", "z"),
-                        default=None, help="goal approach vector (default Fig. 6: 4/9 7/9 "
-                        "-4/9; any non-zero length)")
-    parser.add_argument("--law", choices=("p", "pi", "fuzzy_pi", "proposed"),
-                        default="proposed", help="orientation law (default proposed)")
-    parser.add_argument("--mode", choices=("paper", "steer"), default="steer",
-                        help="mission mode (default steer)")
-    parser.add_argument("--param", action="append", default=[], metavar="NAME=VALUE",
-                        help="plant/disturbance/sensor parameter (to the simulator) or mission "
-                             "parameter (to the controller), as `experiment`; repeatable; "
-                             "vectors as X,Y,Z")
-    parser.add_argument("--real-time-factor", type=float, default=DEFAULT_REAL_TIME_FACTOR,
-                        metavar="F", help="sim seconds per wall second (default "
-                        f"{DEFAULT_REAL_TIME_FACTOR:g}; an upper bound on a loaded machine)")
-    parser.add_argument("--lockstep", action="store_true",
-                        help="simulator waits for the rates answering each pose (no transport "
-                             "delay in sim time; lets a high --real-time-factor match headless)")
-    parser.add_argument("--serve", action="store_true",
-                        help="also serve the web viewer (live; the .rrd is still written)")
+        "`experiment --help` (same --param NAME=VALUE).",
+    )
+    parser.add_argument(
+        "--position",
+        nargs=3,
+        type=float,
+        metavar=("X", "Y", "Z"),
+        default=None,
+        help="goal position [m] (default Fig. 6: -0.010 -0.015 0.020)",
+    )
+    parser.add_argument(
+        "--approach",
+        nargs=3,
+        type=float,
+        metavar=("x", "y", "z"),
+        default=None,
+        help="goal approach vector (default Fig. 6: 4/9 7/9 -4/9; any non-zero length)",
+    )
+    parser.add_argument(
+        "--law",
+        choices=("p", "pi", "fuzzy_pi", "proposed"),
+        default="proposed",
+        help="orientation law (default proposed)",
+    )
+    parser.add_argument(
+        "--mode", choices=("paper", "steer"), default="steer", help="mission mode (default steer)"
+    )
+    parser.add_argument(
+        "--param",
+        action="append",
+        default=[],
+        metavar="NAME=VALUE",
+        help="plant/disturbance/sensor parameter (to the simulator) or mission "
+        "parameter (to the controller), as `experiment`; repeatable; "
+        "vectors as X,Y,Z",
+    )
+    parser.add_argument(
+        "--real-time-factor",
+        type=float,
+        default=DEFAULT_REAL_TIME_FACTOR,
+        metavar="F",
+        help="sim seconds per wall second (default "
+        f"{DEFAULT_REAL_TIME_FACTOR:g}; an upper bound on a loaded machine)",
+    )
+    parser.add_argument(
+        "--lockstep",
+        action="store_true",
+        help="simulator waits for the rates answering each pose (no transport "
+        "delay in sim time; lets a high --real-time-factor match headless)",
+    )
+    parser.add_argument(
+        "--serve",
+        action="store_true",
+        help="also serve the web viewer (live; the .rrd is still written)",
+    )
     parser.add_argument("--web-port", type=int, default=9090, help="--serve: HTTP port")
     parser.add_argument("--grpc-port", type=int, default=9876, help="--serve: gRPC port")
-    parser.add_argument("--linger", type=float, default=None, metavar="S",
-                        help="keep the graph running S wall seconds after HOLD (default 0; "
-                             "with --serve: until Ctrl-C)")
-    parser.add_argument("--timeout", type=float, default=DEFAULT_TIMEOUT_S, metavar="S",
-                        help=f"wall seconds for the mission (default {DEFAULT_TIMEOUT_S:g})")
-    parser.add_argument("--out", type=Path, default=ROOT / "out" / "main_job", metavar="DIR",
-                        help="where the recording, summary.json and logs go "
-                             "(default out/main_job)")
-    parser.add_argument("--domain-id", type=int, default=None,
-                        help="ROS_DOMAIN_ID (default: a private one derived from the pid)")
-    parser.add_argument("--no-headless", action="store_true",
-                        help="skip the headless reference run in the summary")
+    parser.add_argument(
+        "--linger",
+        type=float,
+        default=None,
+        metavar="S",
+        help="keep the graph running S wall seconds after HOLD (default 0; "
+        "with --serve: until Ctrl-C)",
+    )
+    parser.add_argument(
+        "--timeout",
+        type=float,
+        default=DEFAULT_TIMEOUT_S,
+        metavar="S",
+        help=f"wall seconds for the mission (default {DEFAULT_TIMEOUT_S:g})",
+    )
+    parser.add_argument(
+        "--out",
+        type=Path,
+        default=ROOT / "out" / "main_job",
+        metavar="DIR",
+        help="where the recording, summary.json and logs go (default out/main_job)",
+    )
+    parser.add_argument(
+        "--domain-id",
+        type=int,
+        default=None,
+        help="ROS_DOMAIN_ID (default: a private one derived from the pid)",
+    )
+    parser.add_argument(
+        "--no-headless", action="store_true", help="skip the headless reference run in the summary"
+    )
     return parser
 
 
@@ -155,13 +207,13 @@ class Plan:
     sim_args: list
     controller_args: list
     overrides: dict
-    setup: object  # helix_sim.experiments.Setup of the headless reference
+    setup: object  # helix_experiments.experiments.Setup of the headless reference
     recording: Path
     is_fig6: bool
 
 
 def make_plan(args) -> Plan:
-    from helix_sim.experiments import resolve, split_overrides
+    from helix_experiments.experiments import resolve, split_overrides
     from helix_sim.params import config_to_flat
 
     overrides = parse_overrides(args.param)
@@ -186,35 +238,57 @@ def make_plan(args) -> Plan:
     flat = config_to_flat(setup.sim)
     sim_args = [f"{name}:={ros_literal(flat[name])}" for name in sim_names]
     controller_args = [f"law:={setup.params.law}", f"mode:={setup.params.mode}"]
-    controller_args += [f"{name}:={ros_literal(getattr(setup.params, name))}"
-                        for name in mission_names]
+    controller_args += [
+        f"{name}:={ros_literal(getattr(setup.params, name))}" for name in mission_names
+    ]
     is_fig6 = args.position is None and args.approach is None
     name = "helix_fig6.rrd" if is_fig6 else "helix_goal.rrd"
-    return Plan(position, approach, setup.params.law, setup.params.mode, sim_args,
-                controller_args, overrides, setup, args.out / name, is_fig6)
+    return Plan(
+        position,
+        approach,
+        setup.params.law,
+        setup.params.mode,
+        sim_args,
+        controller_args,
+        overrides,
+        setup,
+        args.out / name,
+        is_fig6,
+    )
 
 
 # -- environment and processes -------------------------------------------------------------
+
 
 def executable(package: str, name: str) -> Path:
     return INSTALL / package / "lib" / package / name
 
 
 def check_environment() -> None:
-    missing = [str(executable(p, n)) for p, n in (("helix_sim", "simulator"),
-                                                  ("helix_control", "controller"),
-                                                  ("helix_control", "rerun_bridge"))
-               if not executable(p, n).exists()]
+    missing = [
+        str(executable(p, n))
+        for p, n in (
+            ("helix_sim", "simulator"),
+            ("helix_control", "controller"),
+            ("helix_rerun", "rerun_bridge"),
+        )
+        if not executable(p, n).exists()
+    ]
     if missing:
-        raise UsageError(f"not built: {', '.join(missing)}; run `make demo` (it sets up the "
-                         "venv and builds the workspace first)")
+        raise UsageError(
+            f"not built: {', '.join(missing)}; run `make demo` (it sets up the "
+            "venv and builds the workspace first)"
+        )
     try:
-        import helix_msgs.msg  # noqa: F401
         import rclpy  # noqa: F401
         import rerun  # noqa: F401
+
+        import helix_msgs.msg  # noqa: F401
     except ImportError as error:
-        raise UsageError(f"{error}: run through `make demo` or `tools/in_env.sh python "
-                         "tools/main_job.py` (the environment is not sourced)") from None
+        raise UsageError(
+            f"{error}: run through `make demo` or `tools/in_env.sh python "
+            "tools/main_job.py` (the environment is not sourced)"
+        ) from None
 
 
 def private_domain_id() -> int:
@@ -229,10 +303,15 @@ class Child:
         self.name = name
         self.argv = argv
         self.log_path = log_path
-        self._log = open(log_path, "w", encoding="utf-8")  # noqa: SIM115
-        self.process = subprocess.Popen(argv, env=env, stdout=self._log,
-                                        stderr=subprocess.STDOUT, stdin=subprocess.DEVNULL,
-                                        start_new_session=True)
+        self._log = open(log_path, "w", encoding="utf-8")
+        self.process = subprocess.Popen(
+            argv,
+            env=env,
+            stdout=self._log,
+            stderr=subprocess.STDOUT,
+            stdin=subprocess.DEVNULL,
+            start_new_session=True,
+        )
 
     @property
     def pid(self) -> int:
@@ -263,8 +342,7 @@ class Child:
 
 def stop_children(children: list, timeout_s: float = STOP_TIMEOUT_S) -> dict:
     """SIGINT every child, then SIGTERM, then SIGKILL after timeouts; returns exit codes."""
-    for sig, wait_s in ((signal.SIGINT, timeout_s), (signal.SIGTERM, 5.0),
-                        (signal.SIGKILL, 5.0)):
+    for sig, wait_s in ((signal.SIGINT, timeout_s), (signal.SIGTERM, 5.0), (signal.SIGKILL, 5.0)):
         running = [c for c in children if c.alive()]
         if not running:
             break
@@ -284,6 +362,7 @@ def stop_children(children: list, timeout_s: float = STOP_TIMEOUT_S) -> dict:
 
 # -- the monitor node ----------------------------------------------------------------------
 
+
 @dataclass
 class StateSample:
     stamp_s: float
@@ -301,12 +380,12 @@ class Progress:
 
     goal_stamp_s: float | None = None
     started: bool = False
-    states: list = field(default_factory=list)       # StateSample of this mission only
+    states: list = field(default_factory=list)  # StateSample of this mission only
     last_state: StateSample | None = None
     hold: StateSample | None = None
     fault: StateSample | None = None
-    pose: tuple | None = None          # (stamp_s, position, orientation) measured
-    truth: tuple | None = None         # the same, true (only with a noisy sensor)
+    pose: tuple | None = None  # (stamp_s, position, orientation) measured
+    truth: tuple | None = None  # the same, true (only with a noisy sensor)
     rejected: str = ""
 
 
@@ -314,24 +393,29 @@ def make_monitor(goal_position_m, goal_approach):
     """The main job's own node: sends the goal, follows the state and the poses."""
     import numpy as np
     from geometry_msgs.msg import PoseStamped
-    from helix_msgs.msg import ControllerState
-    from helix_msgs.msg import Goal as GoalMsg
     from rclpy.node import Node
     from rclpy.parameter import Parameter
 
-    from helix_control.conversions import goal_to_msg, pose_from_msg, stamp_to_s
+    from helix_control.conversions import goal_to_msg
     from helix_control.mission import Goal
-    from helix_control.qos import GOAL_QOS, POSE_QOS, STATE_QOS
+    from helix_msgs.msg import ControllerState
+    from helix_msgs.msg import Goal as GoalMsg
+    from helix_ros.messages import pose_from_msg, stamp_to_s
+    from helix_ros.qos import GOAL_QOS, POSE_QOS, STATE_QOS
 
     class MainJobMonitor(Node):
         def __init__(self):
-            super().__init__("main_job", namespace=NAMESPACE, parameter_overrides=[
-                Parameter("use_sim_time", value=True)])
+            super().__init__(
+                "main_job",
+                namespace=NAMESPACE,
+                parameter_overrides=[Parameter("use_sim_time", value=True)],
+            )
             self.goal = Goal(np.array(goal_position_m, float), np.array(goal_approach, float))
             self.progress = Progress()
             self.goal_publisher = self.create_publisher(GoalMsg, "goal", GOAL_QOS)
-            self.create_subscription(ControllerState, "controller_state", self.state_callback,
-                                     STATE_QOS)
+            self.create_subscription(
+                ControllerState, "controller_state", self.state_callback, STATE_QOS
+            )
             self.create_subscription(PoseStamped, "pose", self.pose_callback, POSE_QOS)
             self.create_subscription(PoseStamped, "pose_truth", self.truth_callback, POSE_QOS)
 
@@ -345,9 +429,15 @@ def make_monitor(goal_position_m, goal_approach):
 
         def state_callback(self, msg) -> None:
             p = self.progress
-            sample = StateSample(stamp_to_s(msg.header.stamp), msg.stage_name, msg.law,
-                                 msg.heading_error_rad, msg.distance_m,
-                                 tuple(float(v) for v in msg.rates_hz), msg.fault_reason)
+            sample = StateSample(
+                stamp_to_s(msg.header.stamp),
+                msg.stage_name,
+                msg.law,
+                msg.heading_error_rad,
+                msg.distance_m,
+                tuple(float(v) for v in msg.rates_hz),
+                msg.fault_reason,
+            )
             p.last_state = sample
             if p.goal_stamp_s is None or p.hold is not None or p.fault is not None:
                 return
@@ -384,6 +474,7 @@ def make_monitor(goal_position_m, goal_approach):
 
 # -- summary -------------------------------------------------------------------------------
 
+
 def summarize(states: list, goal_position_m, goal_approach, final_pose) -> dict:
     """The metrics of one mission from its controller states (``experiment`` keys).
 
@@ -394,7 +485,7 @@ def summarize(states: list, goal_position_m, goal_approach, final_pose) -> dict:
     import numpy as np
 
     from helix_control.geometry import heading_error_rad
-    from helix_control.rotations import quat_to_matrix
+    from helix_core.rotations import quat_to_matrix
 
     stage_times: dict[str, float] = {}
     effort = 0.0
@@ -410,8 +501,9 @@ def summarize(states: list, goal_position_m, goal_approach, final_pose) -> dict:
     return {
         "stage_times_s": {k: round(v, 6) for k, v in stage_times.items()},
         "total_time_s": None if total is None else round(total, 6),
-        "final_position_error_m": float(np.linalg.norm(np.asarray(position)
-                                                       - np.asarray(goal_position_m))),
+        "final_position_error_m": float(
+            np.linalg.norm(np.asarray(position) - np.asarray(goal_position_m))
+        ),
         "final_heading_error_deg": math.degrees(final_heading),
         "effort": round(effort, 3),
         "converged": reached,
@@ -423,18 +515,29 @@ def headless_reference(plan: Plan) -> dict:
     import numpy as np
 
     from helix_control.mission import Goal
-    from helix_sim.experiments import (_start_quaternion, run_mission, run_setup,
-                                       trace_metrics)
+    from helix_experiments.experiments import (
+        _start_quaternion,
+        run_mission,
+        run_setup,
+        trace_metrics,
+    )
 
     if plan.is_fig6:
         _, metrics = run_setup(plan.setup)
         return metrics
     setup = plan.setup
     goal = Goal(np.array(plan.goal_position_m), np.array(plan.goal_approach))
-    trace = run_mission(setup.params, setup.sim, _start_quaternion((1.0, 0.0, 0.0)), goal,
-                        setup.case.duration_s, setup.dt_s)
-    return trace_metrics(trace, plan.goal_approach, plan.goal_position_m,
-                         setup.params.angle_tolerance_rad)
+    trace = run_mission(
+        setup.params,
+        setup.sim,
+        _start_quaternion((1.0, 0.0, 0.0)),
+        goal,
+        setup.case.duration_s,
+        setup.dt_s,
+    )
+    return trace_metrics(
+        trace, plan.goal_approach, plan.goal_position_m, setup.params.angle_tolerance_rad
+    )
 
 
 def format_summary(summary: dict, headless: dict | None) -> str:
@@ -442,21 +545,41 @@ def format_summary(summary: dict, headless: dict | None) -> str:
         return "-" if value is None else f"{value * scale:.{digits}g}{unit}"
 
     rows = [("", "graph", "headless")]
-    stages = list(dict.fromkeys(list(summary["stage_times_s"])
-                                + list((headless or {}).get("stage_times_s", {}))))
+    stages = list(
+        dict.fromkeys(
+            list(summary["stage_times_s"]) + list((headless or {}).get("stage_times_s", {}))
+        )
+    )
     for stage in stages:
-        rows.append((f"time in {stage}", fmt(summary["stage_times_s"].get(stage), " s"),
-                     fmt((headless or {}).get("stage_times_s", {}).get(stage), " s")))
+        rows.append(
+            (
+                f"time in {stage}",
+                fmt(summary["stage_times_s"].get(stage), " s"),
+                fmt((headless or {}).get("stage_times_s", {}).get(stage), " s"),
+            )
+        )
     h = headless or {}
     rows += [
-        ("total time to HOLD", fmt(summary["total_time_s"], " s"), fmt(h.get("total_time_s"),
-                                                                       " s")),
-        ("final position error", fmt(summary["final_position_error_m"], " um", 1e6),
-         fmt(h.get("final_position_error_m"), " um", 1e6)),
-        ("final approach error", fmt(summary["final_heading_error_deg"], " deg"),
-         fmt(h.get("final_heading_error_deg"), " deg")),
-        ("control effort", fmt(summary["effort"], " rev", digits=6),
-         fmt(h.get("effort"), " rev", digits=6)),
+        (
+            "total time to HOLD",
+            fmt(summary["total_time_s"], " s"),
+            fmt(h.get("total_time_s"), " s"),
+        ),
+        (
+            "final position error",
+            fmt(summary["final_position_error_m"], " um", 1e6),
+            fmt(h.get("final_position_error_m"), " um", 1e6),
+        ),
+        (
+            "final approach error",
+            fmt(summary["final_heading_error_deg"], " deg"),
+            fmt(h.get("final_heading_error_deg"), " deg"),
+        ),
+        (
+            "control effort",
+            fmt(summary["effort"], " rev", digits=6),
+            fmt(h.get("effort"), " rev", digits=6),
+        ),
     ]
     width = max(len(r[0]) for r in rows)
     cols = max(len(r[1]) for r in rows)
@@ -465,6 +588,7 @@ def format_summary(summary: dict, headless: dict | None) -> str:
 
 
 # -- the job -------------------------------------------------------------------------------
+
 
 class ProgressPrinter:
     """One updating line on a terminal; one line per second otherwise (CI has no TTY)."""
@@ -501,9 +625,11 @@ def progress_line(p: Progress, wall_s: float, sim_start_s: float | None, now_s: 
     if s is None:
         stage = "waiting for the controller" if p.goal_stamp_s is not None else "starting"
         return f"[{wall_s:6.1f} s wall] {stage}"
-    return (f"[{wall_s:6.1f} s wall | {sim:6.2f} s sim] {s.stage:<6} distance "
-            f"{s.distance_m * 1e3:8.4f} mm  heading error {math.degrees(s.heading_error_rad):7.3f} "
-            f"deg")
+    return (
+        f"[{wall_s:6.1f} s wall | {sim:6.2f} s sim] {s.stage:<6} distance "
+        f"{s.distance_m * 1e3:8.4f} mm  heading error {math.degrees(s.heading_error_rad):7.3f} "
+        f"deg"
+    )
 
 
 def run(args) -> int:
@@ -517,32 +643,56 @@ def run(args) -> int:
     logs.mkdir(parents=True, exist_ok=True)
     if plan.recording.exists():
         plan.recording.unlink()
-    env = dict(os.environ, ROS_DOMAIN_ID=str(domain_id),
-               ROS_AUTOMATIC_DISCOVERY_RANGE="LOCALHOST", PYTHONUNBUFFERED="1",
-               RCUTILS_COLORIZED_OUTPUT="0")
+    env = dict(
+        os.environ,
+        ROS_DOMAIN_ID=str(domain_id),
+        ROS_AUTOMATIC_DISCOVERY_RANGE="LOCALHOST",
+        PYTHONUNBUFFERED="1",
+        RCUTILS_COLORIZED_OUTPUT="0",
+    )
     # our own rclpy in the same domain, discovery local too
     os.environ["ROS_DOMAIN_ID"] = str(domain_id)
     os.environ["ROS_AUTOMATIC_DISCOVERY_RANGE"] = "LOCALHOST"
     common = ["--ros-args", "-r", f"__ns:={NAMESPACE}", "-p", "use_sim_time:=true"]
     rtf = f"real_time_factor:={float(args.real_time_factor)!r}"
     commands = {
-        "simulator": [str(executable("helix_sim", "simulator")), "--ros-args",
-                      "-r", f"__ns:={NAMESPACE}", "-p", rtf,
-                      *(["-p", "lockstep:=true"] if args.lockstep else []),
-                      *[a for kv in plan.sim_args for a in ("-p", kv)]],
-        "controller": [str(executable("helix_control", "controller")), *common,
-                       *[a for kv in plan.controller_args for a in ("-p", kv)]],
-        "rerun_bridge": [str(executable("helix_control", "rerun_bridge")), *common,
-                         "-p", f"sink:={'serve' if args.serve else 'save'}",
-                         "-p", f"recording_path:={plan.recording}",
-                         "-p", f"web_port:={args.web_port}", "-p", f"grpc_port:={args.grpc_port}"],
+        "simulator": [
+            str(executable("helix_sim", "simulator")),
+            "--ros-args",
+            "-r",
+            f"__ns:={NAMESPACE}",
+            "-p",
+            rtf,
+            *(["-p", "lockstep:=true"] if args.lockstep else []),
+            *[a for kv in plan.sim_args for a in ("-p", kv)],
+        ],
+        "controller": [
+            str(executable("helix_control", "controller")),
+            *common,
+            *[a for kv in plan.controller_args for a in ("-p", kv)],
+        ],
+        "rerun_bridge": [
+            str(executable("helix_rerun", "rerun_bridge")),
+            *common,
+            "-p",
+            f"sink:={'serve' if args.serve else 'save'}",
+            "-p",
+            f"recording_path:={plan.recording}",
+            "-p",
+            f"web_port:={args.web_port}",
+            "-p",
+            f"grpc_port:={args.grpc_port}",
+        ],
     }
     goal_mm = ", ".join(f"{v * 1e3:g}" for v in plan.goal_position_m)
     approach = ", ".join(f"{v:.4g}" for v in plan.goal_approach)
-    print(f"helix main job: {'Fig. 6 mission' if plan.is_fig6 else 'mission'} to "
-          f"[{goal_mm}] mm, approach [{approach}]; law {plan.law}, mode {plan.mode}, "
-          f"real-time factor {args.real_time_factor:g}, ROS_DOMAIN_ID {domain_id}"
-          + (f", params {' '.join(args.param)}" if args.param else ""), flush=True)
+    print(
+        f"helix main job: {'Fig. 6 mission' if plan.is_fig6 else 'mission'} to "
+        f"[{goal_mm}] mm, approach [{approach}]; law {plan.law}, mode {plan.mode}, "
+        f"real-time factor {args.real_time_factor:g}, ROS_DOMAIN_ID {domain_id}"
+        + (f", params {' '.join(args.param)}" if args.param else ""),
+        flush=True,
+    )
 
     import rclpy
     from rclpy.executors import SingleThreadedExecutor
@@ -560,8 +710,10 @@ def run(args) -> int:
     try:
         for name, argv in commands.items():
             children.append(Child(name, argv, env, logs / f"{name}.log"))
-        print("processes: " + ", ".join(f"{c.name} {c.pid}" for c in children)
-              + f"; logs in {logs}", flush=True)
+        print(
+            "processes: " + ", ".join(f"{c.name} {c.pid}" for c in children) + f"; logs in {logs}",
+            flush=True,
+        )
         monitor = make_monitor(plan.goal_position_m, plan.goal_approach)
         executor = SingleThreadedExecutor()
         executor.add_node(monitor)
@@ -569,8 +721,10 @@ def run(args) -> int:
         def check_children():
             for child in children:
                 if not child.alive():
-                    raise JobFailed(f"{child.name} exited with status "
-                                    f"{child.process.returncode}:\n{child.tail()}")
+                    raise JobFailed(
+                        f"{child.name} exited with status "
+                        f"{child.process.returncode}:\n{child.tail()}"
+                    )
 
         def spin_until(predicate, timeout_s, what):
             deadline = time.monotonic() + timeout_s
@@ -579,8 +733,14 @@ def run(args) -> int:
                 if time.monotonic() > deadline:
                     raise JobFailed(f"timed out after {timeout_s:g} s waiting for {what}")
                 executor.spin_once(timeout_sec=0.05)
-                printer.show(progress_line(monitor.progress, time.monotonic() - started_wall,
-                                           monitor.progress.goal_stamp_s, monitor.now_s()))
+                printer.show(
+                    progress_line(
+                        monitor.progress,
+                        time.monotonic() - started_wall,
+                        monitor.progress.goal_stamp_s,
+                        monitor.now_s(),
+                    )
+                )
 
         # Every node up and connected: simulator publishing, controller and bridge listening.
         graph_ready = lambda: (  # noqa: E731
@@ -588,16 +748,24 @@ def run(args) -> int:
             and monitor.count_subscribers(f"{NAMESPACE}/pose") >= 3
             and monitor.count_subscribers(f"{NAMESPACE}/controller_state") >= 2
             and monitor.count_publishers(f"{NAMESPACE}/controller_state") >= 1
-            and monitor.progress.pose is not None and monitor.now_s() > 0.0)
+            and monitor.progress.pose is not None
+            and monitor.now_s() > 0.0
+        )
         spin_until(graph_ready, STARTUP_TIMEOUT_S, "the simulator, controller and bridge")
         bridge = next(c for c in children if c.name == "rerun_bridge")
-        spin_until(lambda: "rerun bridge: sink" in bridge.log_text(), STARTUP_TIMEOUT_S,
-                   "the bridge's sink")
+        spin_until(
+            lambda: "rerun bridge: sink" in bridge.log_text(),
+            STARTUP_TIMEOUT_S,
+            "the bridge's sink",
+        )
         if args.serve:
             printer.done()
-            print(f"web viewer: http://127.0.0.1:{args.web_port}/?url=rerun+http://127.0.0.1:"
-                  f"{args.grpc_port}/proxy  (native: rerun --connect "
-                  f"rerun+http://127.0.0.1:{args.grpc_port}/proxy)", flush=True)
+            print(
+                f"web viewer: http://127.0.0.1:{args.web_port}/?url=rerun+http://127.0.0.1:"
+                f"{args.grpc_port}/proxy  (native: rerun --connect "
+                f"rerun+http://127.0.0.1:{args.grpc_port}/proxy)",
+                flush=True,
+            )
 
         monitor.send_goal()
         p = monitor.progress
@@ -607,39 +775,54 @@ def run(args) -> int:
             if p.rejected:
                 raise JobFailed(f"the controller rejected the goal: {p.rejected}")
             if p.fault is not None:
-                raise JobFailed(f"FAULT at {p.fault.stamp_s - p.states[0].stamp_s:.3f} s "
-                                f"sim ({p.states[-2].stage if len(p.states) > 1 else '-'} "
-                                f"stage): {p.fault.fault_reason}")
+                raise JobFailed(
+                    f"FAULT at {p.fault.stamp_s - p.states[0].stamp_s:.3f} s "
+                    f"sim ({p.states[-2].stage if len(p.states) > 1 else '-'} "
+                    f"stage): {p.fault.fault_reason}"
+                )
             return p.hold is not None
 
         spin_until(settled, args.timeout, "HOLD (the mission did not finish; --timeout)")
-        printer.show(progress_line(p, time.monotonic() - started_wall, p.goal_stamp_s,
-                                   monitor.now_s()), force=True)
+        printer.show(
+            progress_line(p, time.monotonic() - started_wall, p.goal_stamp_s, monitor.now_s()),
+            force=True,
+        )
         printer.done()
         mission_wall = time.monotonic() - mission_started_wall
-        final = p.truth if p.truth is not None and p.truth[0] >= p.hold.stamp_s - 0.05 \
-            else p.pose
-        summary = summarize(p.states, plan.goal_position_m, plan.goal_approach,
-                            (final[1], final[2]))
+        final = p.truth if p.truth is not None and p.truth[0] >= p.hold.stamp_s - 0.05 else p.pose
+        summary = summarize(
+            p.states, plan.goal_position_m, plan.goal_approach, (final[1], final[2])
+        )
         # the bridge says each stage once it is in the recording: wait for HOLD there
-        spin_until(lambda: "stage at" in bridge.log_text()
-                   and "HOLD (" in bridge.log_text(), 30.0, "the bridge to record HOLD")
+        spin_until(
+            lambda: "stage at" in bridge.log_text() and "HOLD (" in bridge.log_text(),
+            30.0,
+            "the bridge to record HOLD",
+        )
         linger = args.linger if args.linger is not None else (math.inf if args.serve else 0.0)
         if linger > 0:
-            print("HOLD reached; the graph keeps running "
-                  + ("until Ctrl-C" if math.isinf(linger) else f"for {linger:g} s"), flush=True)
+            print(
+                "HOLD reached; the graph keeps running "
+                + ("until Ctrl-C" if math.isinf(linger) else f"for {linger:g} s"),
+                flush=True,
+            )
             end = time.monotonic() + linger
             while time.monotonic() < end:
                 check_children()
                 executor.spin_once(timeout_sec=0.1)
         status = EXIT_OK
-        summary.update({
-            "case": "fig6" if plan.is_fig6 else "goal", "law": plan.law, "mode": plan.mode,
-            "goal_position_m": list(plan.goal_position_m),
-            "goal_approach": list(plan.goal_approach),
-            "real_time_factor": args.real_time_factor, "mission_wall_time_s": round(mission_wall, 3),
-            "params": plan.overrides,
-        })
+        summary.update(
+            {
+                "case": "fig6" if plan.is_fig6 else "goal",
+                "law": plan.law,
+                "mode": plan.mode,
+                "goal_position_m": list(plan.goal_position_m),
+                "goal_approach": list(plan.goal_approach),
+                "real_time_factor": args.real_time_factor,
+                "mission_wall_time_s": round(mission_wall, 3),
+                "params": plan.overrides,
+            }
+        )
     except (Interrupted, KeyboardInterrupt):
         printer.done()
         reason = "interrupted"

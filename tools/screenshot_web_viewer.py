@@ -34,11 +34,19 @@ from pathlib import Path
 
 ROOT = Path(__file__).resolve().parents[1]
 DEFAULT_PNG = ROOT / "docs" / "figures" / "rerun_web_viewer.png"
-CHROMIUM_FLAGS = ["--headless", "--no-sandbox", "--disable-gpu", "--disable-quic",
-                  "--no-first-run", "--disable-background-networking",
-                  "--disable-component-update", "--disable-sync",
-                  "--use-angle=swiftshader", "--enable-unsafe-swiftshader",
-                  "--remote-debugging-pipe"]
+CHROMIUM_FLAGS = [
+    "--headless",
+    "--no-sandbox",
+    "--disable-gpu",
+    "--disable-quic",
+    "--no-first-run",
+    "--disable-background-networking",
+    "--disable-component-update",
+    "--disable-sync",
+    "--use-angle=swiftshader",
+    "--enable-unsafe-swiftshader",
+    "--remote-debugging-pipe",
+]
 
 
 def free_port() -> int:
@@ -50,6 +58,7 @@ def free_port() -> int:
 def rerun_cli() -> str:
     try:
         import rerun_cli
+
         binary = Path(rerun_cli.__file__).parent / "rerun"
         if binary.exists():
             return str(binary)
@@ -65,16 +74,26 @@ class DevTools:
         to_chrome_r, self._to_chrome = os.pipe()
         self._from_chrome, from_chrome_w = os.pipe()
         self._profile = tempfile.mkdtemp(prefix="helix-chromium-")
-        argv = [chromium, *CHROMIUM_FLAGS, f"--user-data-dir={self._profile}",
-                f"--window-size={width},{height}", "about:blank"]
+        argv = [
+            chromium,
+            *CHROMIUM_FLAGS,
+            f"--user-data-dir={self._profile}",
+            f"--window-size={width},{height}",
+            "about:blank",
+        ]
 
         def child_fds():
             os.dup2(to_chrome_r, 3)
             os.dup2(from_chrome_w, 4)
 
-        self.process = subprocess.Popen(argv, pass_fds=(3, 4), preexec_fn=child_fds,
-                                        stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL,
-                                        start_new_session=True)
+        self.process = subprocess.Popen(
+            argv,
+            pass_fds=(3, 4),
+            preexec_fn=child_fds,
+            stdout=subprocess.DEVNULL,
+            stderr=subprocess.DEVNULL,
+            start_new_session=True,
+        )
         os.close(to_chrome_r)
         os.close(from_chrome_w)
         self._next_id = 0
@@ -112,11 +131,17 @@ class DevTools:
     def open_page(self, width: int, height: int) -> None:
         targets = self.call("Target.getTargets")["targetInfos"]
         page = next(t for t in targets if t["type"] == "page")
-        self.session = self.call("Target.attachToTarget", targetId=page["targetId"],
-                                 flatten=True)["sessionId"]
+        self.session = self.call("Target.attachToTarget", targetId=page["targetId"], flatten=True)[
+            "sessionId"
+        ]
         self.call("Page.enable")
-        self.call("Emulation.setDeviceMetricsOverride", width=width, height=height,
-                  deviceScaleFactor=1, mobile=False)
+        self.call(
+            "Emulation.setDeviceMetricsOverride",
+            width=width,
+            height=height,
+            deviceScaleFactor=1,
+            mobile=False,
+        )
 
     def evaluate(self, expression: str):
         result = self.call("Runtime.evaluate", expression=expression, returnByValue=True)
@@ -147,19 +172,42 @@ def start_server(args, web_port: int, grpc_port: int):
     """The process serving the web viewer and the data; returns (process, lines)."""
     lines: list[str] = []
     if args.rrd:
-        argv = [rerun_cli(), "--serve-web", "--bind", "127.0.0.1", "--web-viewer-port",
-                str(web_port), "--port", str(grpc_port), str(args.rrd)]
+        argv = [
+            rerun_cli(),
+            "--serve-web",
+            "--bind",
+            "127.0.0.1",
+            "--web-viewer-port",
+            str(web_port),
+            "--port",
+            str(grpc_port),
+            str(args.rrd),
+        ]
         ready = "Hosting a web-viewer"
     else:
         out = Path(tempfile.mkdtemp(prefix="helix-screenshot-"))
-        argv = [sys.executable, str(ROOT / "tools" / "main_job.py"), "--serve", "--web-port",
-                str(web_port), "--grpc-port", str(grpc_port), "--linger", "600", "--out",
-                str(out), "--no-headless", *args.main_job_args]
+        argv = [
+            sys.executable,
+            str(ROOT / "tools" / "main_job.py"),
+            "--serve",
+            "--web-port",
+            str(web_port),
+            "--grpc-port",
+            str(grpc_port),
+            "--linger",
+            "600",
+            "--out",
+            str(out),
+            "--no-headless",
+            *args.main_job_args,
+        ]
         ready = "HOLD reached"
-    process = subprocess.Popen(argv, stdout=subprocess.PIPE, stderr=subprocess.STDOUT,
-                               text=True, start_new_session=True)
-    threading.Thread(target=lambda: lines.extend(l.rstrip() for l in process.stdout),
-                     daemon=True).start()
+    process = subprocess.Popen(
+        argv, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True, start_new_session=True
+    )
+    threading.Thread(
+        target=lambda: lines.extend(line.rstrip() for line in process.stdout), daemon=True
+    ).start()
     deadline = time.monotonic() + args.timeout
     while not any(ready in line for line in lines):
         if process.poll() is not None or time.monotonic() > deadline:
@@ -170,13 +218,19 @@ def start_server(args, web_port: int, grpc_port: int):
 
 def main(argv=None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
-    parser.add_argument("--rrd", type=Path, help="serve this recording instead of running "
-                                                 "the main job")
+    parser.add_argument(
+        "--rrd", type=Path, help="serve this recording instead of running the main job"
+    )
     parser.add_argument("--out", type=Path, default=DEFAULT_PNG, help="PNG to write")
     parser.add_argument("--width", type=int, default=1600)
     parser.add_argument("--height", type=int, default=900)
-    parser.add_argument("--settle", type=float, default=15.0, metavar="S",
-                        help="seconds to let the viewer receive and lay out the data")
+    parser.add_argument(
+        "--settle",
+        type=float,
+        default=15.0,
+        metavar="S",
+        help="seconds to let the viewer receive and lay out the data",
+    )
     parser.add_argument("--timeout", type=float, default=180.0, metavar="S")
     parser.add_argument("--chromium", default=shutil.which("chromium") or "chromium")
     parser.add_argument("main_job_args", nargs="*", help="after --: extra main job options")
@@ -188,15 +242,17 @@ def main(argv=None) -> int:
     server, lines = start_server(args, web_port, grpc_port)
     chrome = None
     try:
-        url = (f"http://127.0.0.1:{web_port}/?url=rerun%2Bhttp%3A%2F%2F127.0.0.1%3A"
-               f"{grpc_port}%2Fproxy")
+        url = (
+            f"http://127.0.0.1:{web_port}/?url=rerun%2Bhttp%3A%2F%2F127.0.0.1%3A{grpc_port}%2Fproxy"
+        )
         chrome = DevTools(args.chromium, args.width, args.height)
         chrome.open_page(args.width, args.height)
         chrome.call("Page.navigate", url=url)
         deadline = time.monotonic() + args.timeout
         # the viewer is up once the loading screen is gone and its canvas is there
-        while not chrome.evaluate("!!document.querySelector('canvas') && "
-                                  "!document.body.innerText.includes('Loading')"):
+        while not chrome.evaluate(
+            "!!document.querySelector('canvas') && !document.body.innerText.includes('Loading')"
+        ):
             if time.monotonic() > deadline:
                 raise RuntimeError("the web viewer did not load")
             time.sleep(0.5)

@@ -26,8 +26,8 @@ too and that timer cannot fire, so a steady-clock fallback does the same after
 whatever its stamp (a restarted simulator starts its clock again at 0).
 
 Threads. On wall time the ``pose`` subscription is served by a thread of its own
-(:mod:`helix_control.dedicated_subscription`) and read from its serialized bytes
-(:mod:`helix_control.cdr`): the pose -> rates path skips the executor's wait-set rebuild and
+(:mod:`helix_ros.dedicated_subscription`) and read from its serialized bytes
+(:mod:`helix_ros.cdr`): the pose -> rates path skips the executor's wait-set rebuild and
 the message objects. Every callback takes the node's lock, so the pose thread and the
 executor never interleave inside the node. On sim time the pose stays on the executor (see
 ``__init__``).
@@ -43,41 +43,76 @@ import time
 import numpy as np
 from builtin_interfaces.msg import Time
 from geometry_msgs.msg import PoseStamped
-from helix_msgs.msg import ControllerState
-from helix_msgs.msg import Goal as GoalMsg
 from rcl_interfaces.msg import SetParametersResult
 from rclpy.clock import Clock, ClockType
 from rclpy.node import Node
 from std_msgs.msg import Float64MultiArray
 from std_srvs.srv import Trigger
 
-from helix_control.conversions import (NodeParameter, checked_pose, goal_from_msg,
-                                       goal_from_pose_msg, parameter_default,
-                                       parameter_descriptor, parameter_value,
-                                       pose_fields_from_bytes, rates_serializer, rates_to_msg,
-                                       state_to_msg)
-from helix_control.dedicated_subscription import DedicatedSubscription
+from helix_control.conversions import goal_from_msg, goal_from_pose_msg, state_to_msg
 from helix_control.geometry import heading_error_rad
-from helix_control.mission import (MISSION_PARAMETERS, Goal, Mission, MissionOutput, Stage,
-                                   mission_params_from_overrides)
-from helix_control.node_main import run_node
-from helix_control.qos import GOAL_POSE_QOS, GOAL_QOS, POSE_QOS, RATES_QOS, STATE_QOS
-from helix_control.rotations import quat_to_matrix
+from helix_control.mission import (
+    MISSION_PARAMETERS,
+    Goal,
+    Mission,
+    MissionOutput,
+    Stage,
+    mission_params_from_overrides,
+)
+from helix_core.rotations import quat_to_matrix
+from helix_msgs.msg import ControllerState
+from helix_msgs.msg import Goal as GoalMsg
+from helix_ros.dedicated_subscription import DedicatedSubscription
+from helix_ros.messages import checked_pose, pose_fields_from_bytes, rates_serializer, rates_to_msg
+from helix_ros.node_main import run_node
+from helix_ros.parameters import (
+    NodeParameter,
+    parameter_default,
+    parameter_descriptor,
+    parameter_value,
+)
+from helix_ros.qos import GOAL_POSE_QOS, GOAL_QOS, POSE_QOS, RATES_QOS, STATE_QOS
 
 #: The node's own parameters (the mission's are :data:`helix_control.mission.MISSION_PARAMETERS`).
 NODE_PARAMETERS: tuple[NodeParameter, ...] = (
-    NodeParameter("world_frame", "str", "", "world",
-                  "the only frame_id accepted on pose, goal and goal_pose"),
-    NodeParameter("pose_timeout_s", "float", "s", 0.25,
-                  "node-clock time without a good pose before FAULT 'stale pose'"),
-    NodeParameter("wall_pose_timeout_s", "float", "s", 2.0,
-                  "the same on the wall clock, for when /clock stops (0 = off)"),
-    NodeParameter("max_future_s", "float", "s", 0.5,
-                  "a pose stamp further than this ahead of the node clock is rejected"),
-    NodeParameter("workspace_min_m", "float[3]", "m", (-0.05, -0.05, -0.05),
-                  "lower corner of the box goals must lie in, world frame"),
-    NodeParameter("workspace_max_m", "float[3]", "m", (0.05, 0.05, 0.05),
-                  "upper corner of the box goals must lie in, world frame"),
+    NodeParameter(
+        "world_frame", "str", "", "world", "the only frame_id accepted on pose, goal and goal_pose"
+    ),
+    NodeParameter(
+        "pose_timeout_s",
+        "float",
+        "s",
+        0.25,
+        "node-clock time without a good pose before FAULT 'stale pose'",
+    ),
+    NodeParameter(
+        "wall_pose_timeout_s",
+        "float",
+        "s",
+        2.0,
+        "the same on the wall clock, for when /clock stops (0 = off)",
+    ),
+    NodeParameter(
+        "max_future_s",
+        "float",
+        "s",
+        0.5,
+        "a pose stamp further than this ahead of the node clock is rejected",
+    ),
+    NodeParameter(
+        "workspace_min_m",
+        "float[3]",
+        "m",
+        (-0.05, -0.05, -0.05),
+        "lower corner of the box goals must lie in, world frame",
+    ),
+    NodeParameter(
+        "workspace_max_m",
+        "float[3]",
+        "m",
+        (0.05, 0.05, 0.05),
+        "upper corner of the box goals must lie in, world frame",
+    ),
 )
 
 _LOG_PERIOD_S = 1.0
@@ -92,20 +127,24 @@ def _check_node_parameters(values: dict) -> None:
         if values[name] <= 0.0:
             raise ValueError(f"{name} must be > 0, got {values[name]!r}")
     if values["wall_pose_timeout_s"] < 0.0:
-        raise ValueError("wall_pose_timeout_s must be >= 0 (0 = off), "
-                         f"got {values['wall_pose_timeout_s']!r}")
+        raise ValueError(
+            f"wall_pose_timeout_s must be >= 0 (0 = off), got {values['wall_pose_timeout_s']!r}"
+        )
     low, high = values["workspace_min_m"], values["workspace_max_m"]
     if not all(a < b for a, b in zip(low, high)):
-        raise ValueError(f"workspace_min_m {list(low)} must be below workspace_max_m "
-                         f"{list(high)} on every axis")
+        raise ValueError(
+            f"workspace_min_m {list(low)} must be below workspace_max_m {list(high)} on every axis"
+        )
 
 
 def _serialized(callback):
     """Run a callback under the node's lock: the pose thread and the executor share state."""
+
     @functools.wraps(callback)
     def locked(self, *args):
         with self._lock:
             return callback(self, *args)
+
     return locked
 
 
@@ -119,20 +158,24 @@ class ControllerNode(Node):
         self._mission_specs = {spec.name: spec for spec in MISSION_PARAMETERS}
         self._node_specs = {spec.name: spec for spec in NODE_PARAMETERS}
         for spec in MISSION_PARAMETERS + NODE_PARAMETERS:
-            self.declare_parameter(spec.name, parameter_default(spec),
-                                   parameter_descriptor(spec))
-        values = {name: parameter_value(spec, self.get_parameter(name).value)
-                  for name, spec in self._node_specs.items()}
+            self.declare_parameter(spec.name, parameter_default(spec), parameter_descriptor(spec))
+        values = {
+            name: parameter_value(spec, self.get_parameter(name).value)
+            for name, spec in self._node_specs.items()
+        }
         _check_node_parameters(values)  # ValueError: a bad params file stops start-up
         self._values = values
         params = mission_params_from_overrides(
-            {name: parameter_value(spec, self.get_parameter(name).value)
-             for name, spec in self._mission_specs.items()})
+            {
+                name: parameter_value(spec, self.get_parameter(name).value)
+                for name, spec in self._mission_specs.items()
+            }
+        )
         self._mission = Mission(params)
 
         self._last_stamp_s: float | None = None
         self._last_pose: tuple[tuple, tuple] | None = None  # position [m], quaternion xyzw
-        self._watch_since_s: float | None = None     # node clock, last good pose (or start)
+        self._watch_since_s: float | None = None  # node clock, last good pose (or start)
         self._last_pose_wall_s = time.monotonic()
         self._stale = False
         self._published_stage: Stage | None = None
@@ -141,8 +184,8 @@ class ControllerNode(Node):
         self._rates_pub = self.create_publisher(Float64MultiArray, "flagella_rates", RATES_QOS)
         self._rates_bytes = rates_serializer()
         self._state_pub = self.create_publisher(ControllerState, "controller_state", STATE_QOS)
-        # The pose -> rates path reads the serialized pose (helix_control.cdr says why). On
-        # wall time it has a thread of its own (helix_control.dedicated_subscription); on sim
+        # The pose -> rates path reads the serialized pose (helix_ros.cdr says why). On
+        # wall time it has a thread of its own (helix_ros.dedicated_subscription); on sim
         # time it stays on the executor, which handles a /clock message before the pose that
         # follows it (a pose thread could run ahead of the node clock, and the future-stamp
         # check would refuse good poses).
@@ -150,21 +193,26 @@ class ControllerNode(Node):
         if self.get_parameter("use_sim_time").value:
             self.create_subscription(PoseStamped, "pose", self.pose_callback, POSE_QOS, raw=True)
         else:
-            self._pose_thread = DedicatedSubscription(self, PoseStamped, "pose",
-                                                      self.pose_callback, POSE_QOS, raw=True)
+            self._pose_thread = DedicatedSubscription(
+                self, PoseStamped, "pose", self.pose_callback, POSE_QOS, raw=True
+            )
         self._goal_sub = self.create_subscription(GoalMsg, "goal", self.goal_callback, GOAL_QOS)
-        self._goal_pose_sub = self.create_subscription(PoseStamped, "goal_pose",
-                                                       self.goal_pose_callback, GOAL_POSE_QOS)
+        self._goal_pose_sub = self.create_subscription(
+            PoseStamped, "goal_pose", self.goal_pose_callback, GOAL_POSE_QOS
+        )
         self._cancel_srv = self.create_service(Trigger, "cancel", self.cancel_callback)
         self._watchdog = None
         self._start_watchdog()
         self._wall_watchdog = self.create_timer(
-            _WALL_WATCHDOG_PERIOD_S, self.wall_watchdog_callback,
-            clock=Clock(clock_type=ClockType.STEADY_TIME))
+            _WALL_WATCHDOG_PERIOD_S,
+            self.wall_watchdog_callback,
+            clock=Clock(clock_type=ClockType.STEADY_TIME),
+        )
         self.add_on_set_parameters_callback(self.parameters_callback)
         self.get_logger().info(
             f"law {params.law}, mode {params.mode}, frame '{values['world_frame']}', "
-            f"pose timeout {values['pose_timeout_s']:g} s; waiting for pose and goal")
+            f"pose timeout {values['pose_timeout_s']:g} s; waiting for pose and goal"
+        )
 
     @property
     def mission(self) -> Mission:
@@ -186,11 +234,13 @@ class ControllerNode(Node):
         try:
             for parameter in parameters:
                 if parameter.name in self._node_specs:
-                    values[parameter.name] = parameter_value(self._node_specs[parameter.name],
-                                                             parameter.value)
+                    values[parameter.name] = parameter_value(
+                        self._node_specs[parameter.name], parameter.value
+                    )
                 elif parameter.name in self._mission_specs:
                     mission_changes[parameter.name] = parameter_value(
-                        self._mission_specs[parameter.name], parameter.value)
+                        self._mission_specs[parameter.name], parameter.value
+                    )
             _check_node_parameters(values)
             params = mission_params_from_overrides(mission_changes, base=self._mission.params)
         except ValueError as error:
@@ -221,17 +271,19 @@ class ControllerNode(Node):
         try:
             pose = pose_fields_from_bytes(data)
             if pose.frame_id != world:
-                raise ValueError(f"pose frame '{pose.frame_id}' is not the world frame "
-                                 f"'{world}'")
+                raise ValueError(f"pose frame '{pose.frame_id}' is not the world frame '{world}'")
             position, orientation = checked_pose(pose.position, pose.orientation)
             stamp_s = pose.sec + pose.nanosec * 1e-9
-            if not self._stale and self._last_stamp_s is not None \
-                    and stamp_s <= self._last_stamp_s:
-                raise ValueError(f"pose stamp out of order: {stamp_s:.9f} s is not after the "
-                                 f"last good pose's {self._last_stamp_s:.9f} s")
+            if not self._stale and self._last_stamp_s is not None and stamp_s <= self._last_stamp_s:
+                raise ValueError(
+                    f"pose stamp out of order: {stamp_s:.9f} s is not after the "
+                    f"last good pose's {self._last_stamp_s:.9f} s"
+                )
             if now_s > 0.0 and stamp_s - now_s > self._values["max_future_s"]:
-                raise ValueError(f"pose stamp {stamp_s - now_s:.3f} s in the future of the "
-                                 f"node clock (max_future_s {self._values['max_future_s']:g})")
+                raise ValueError(
+                    f"pose stamp {stamp_s - now_s:.3f} s in the future of the "
+                    f"node clock (max_future_s {self._values['max_future_s']:g})"
+                )
         except ValueError as error:
             self._fault("pose", f"bad pose: {error}")
             return
@@ -259,11 +311,16 @@ class ControllerNode(Node):
         was = self._mission.stage
         had_goal = self._mission.goal is not None
         self._mission.cancel()
-        self._publish(MissionOutput(rates_hz=np.zeros(3), stage=Stage.IDLE, law="none",
-                                    mode=self._mission.params.mode), self._stamp_now())
+        self._publish(
+            MissionOutput(
+                rates_hz=np.zeros(3), stage=Stage.IDLE, law="none", mode=self._mission.params.mode
+            ),
+            self._stamp_now(),
+        )
         response.success = True
-        response.message = (f"cancelled the goal (was {was.name})" if had_goal
-                            else "no goal to cancel")
+        response.message = (
+            f"cancelled the goal (was {was.name})" if had_goal else "no goal to cancel"
+        )
         self.get_logger().info(response.message)
         return response
 
@@ -277,16 +334,20 @@ class ControllerNode(Node):
             return
         silent_s = now_s - self._watch_since_s
         if silent_s > self._values["pose_timeout_s"]:
-            self._go_stale(f"stale pose: no good pose for {silent_s:.3f} s "
-                           f"(pose_timeout_s {self._values['pose_timeout_s']:g})")
+            self._go_stale(
+                f"stale pose: no good pose for {silent_s:.3f} s "
+                f"(pose_timeout_s {self._values['pose_timeout_s']:g})"
+            )
 
     @_serialized
     def wall_watchdog_callback(self) -> None:
         timeout = self._values["wall_pose_timeout_s"]
         silent_s = time.monotonic() - self._last_pose_wall_s
         if timeout > 0.0 and silent_s > timeout:
-            self._go_stale(f"stale pose: no good pose for {silent_s:.3f} s of wall time "
-                           f"(wall_pose_timeout_s {timeout:g}; is /clock running?)")
+            self._go_stale(
+                f"stale pose: no good pose for {silent_s:.3f} s of wall time "
+                f"(wall_pose_timeout_s {timeout:g}; is /clock running?)"
+            )
 
     # -- helpers ---------------------------------------------------------------------------
 
@@ -325,13 +386,17 @@ class ControllerNode(Node):
         low, high = self._values["workspace_min_m"], self._values["workspace_max_m"]
         position = goal.position_m
         if not all(a <= p <= b for a, p, b in zip(low, position, high)):
-            self._fault("goal", f"{_GOAL_REJECTED}position {position.tolist()} m is outside "
-                        f"the workspace {list(low)} .. {list(high)} m")
+            self._fault(
+                "goal",
+                f"{_GOAL_REJECTED}position {position.tolist()} m is outside "
+                f"the workspace {list(low)} .. {list(high)} m",
+            )
             return
         self._mission.set_goal(goal)
         self.get_logger().info(
             f"new goal from {source}: position {np.round(position * 1e3, 6).tolist()} mm, "
-            f"approach {np.round(goal.approach, 6).tolist()}")
+            f"approach {np.round(goal.approach, 6).tolist()}"
+        )
         distance, heading = 0.0, 0.0
         if self._last_pose is not None:
             delta = position - np.array(self._last_pose[0])
@@ -339,14 +404,21 @@ class ControllerNode(Node):
             if distance > 0.0:
                 heading = heading_error_rad(quat_to_matrix(self._last_pose[1]), delta)
         # Zero rates until the next pose drives the new mission; the state says it started.
-        self._publish(MissionOutput(rates_hz=np.zeros(3), stage=self._mission.stage, law="none",
-                                    mode=self._mission.params.mode, heading_error_rad=heading,
-                                    distance_m=distance), self._stamp_now())
+        self._publish(
+            MissionOutput(
+                rates_hz=np.zeros(3),
+                stage=self._mission.stage,
+                law="none",
+                mode=self._mission.params.mode,
+                heading_error_rad=heading,
+                distance_m=distance,
+            ),
+            self._stamp_now(),
+        )
 
     def _fault(self, kind: str, reason: str) -> None:
         if kind == "stale":  # repeats while stale: once every few seconds is enough
-            self._child_logger(kind).warn(f"{reason}: FAULT, rates zero",
-                                          throttle_duration_sec=5.0)
+            self._child_logger(kind).warn(f"{reason}: FAULT, rates zero", throttle_duration_sec=5.0)
         else:
             self._warn(kind, f"{reason}: FAULT, rates zero")
         self._publish(self._mission.fault(reason), self._stamp_now())
@@ -381,7 +453,8 @@ class ControllerNode(Node):
             logger = self._child_logger("stage")
             if Stage.FAULT in (previous, output.stage):  # may flap with bad input: throttled
                 self._child_logger("stage_fault").info(
-                    f"stage {output.stage.name}{detail}", throttle_duration_sec=_LOG_PERIOD_S)
+                    f"stage {output.stage.name}{detail}", throttle_duration_sec=_LOG_PERIOD_S
+                )
             else:
                 logger.info(f"stage {output.stage.name}")
 

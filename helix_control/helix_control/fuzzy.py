@@ -102,15 +102,17 @@ class FuzzySpec:
         for name in ("kp_range", "ki_range"):
             lo, hi = getattr(self, name)
             if not (math.isfinite(lo) and math.isfinite(hi) and hi > lo):
-                raise ValueError(f"{name} must be two finite numbers, low < high, got "
-                                 f"{getattr(self, name)!r}")
+                raise ValueError(
+                    f"{name} must be two finite numbers, low < high, got {getattr(self, name)!r}"
+                )
         if self.implication not in IMPLICATIONS:
-            raise ValueError(f"implication must be one of {IMPLICATIONS}, "
-                             f"got {self.implication!r}")
+            raise ValueError(f"implication must be one of {IMPLICATIONS}, got {self.implication!r}")
         # Breakpoints on the grid: (points - 1) must be a multiple of 30 (5 and 6 spacings).
         if self.output_points < 31 or (self.output_points - 1) % 30:
-            raise ValueError("output_points must be 30 k + 1 (k >= 1) so that every term's "
-                             f"breakpoints lie on the grid, got {self.output_points!r}")
+            raise ValueError(
+                "output_points must be 30 k + 1 (k >= 1) so that every term's "
+                f"breakpoints lie on the grid, got {self.output_points!r}"
+            )
 
 
 def uniform_terms(low: float, high: float, count: int) -> np.ndarray:
@@ -159,8 +161,9 @@ def _centroid_of(moment: np.ndarray, area: np.ndarray) -> np.ndarray:
     return moment / np.fmax(area, np.finfo(float).eps)
 
 
-def _defuzzify(activation: np.ndarray, terms: np.ndarray, universe: np.ndarray,
-               implication: str) -> tuple[np.ndarray, np.ndarray]:
+def _defuzzify(
+    activation: np.ndarray, terms: np.ndarray, universe: np.ndarray, implication: str
+) -> tuple[np.ndarray, np.ndarray]:
     """Moment and area of ``max_t implication(activation[:, t], mf_t)`` for each row."""
     n = activation.shape[0]
     if implication == "min":
@@ -169,15 +172,19 @@ def _defuzzify(activation: np.ndarray, terms: np.ndarray, universe: np.ndarray,
         a, b, c = terms[:, 0], terms[:, 1], terms[:, 2]
         rising = a + activation * (b - a)
         falling = c - activation * (c - b)
-        x = np.sort(np.concatenate(
-            [np.broadcast_to(universe, (n, universe.size)), rising, falling], axis=1), axis=1)
+        x = np.sort(
+            np.concatenate(
+                [np.broadcast_to(universe, (n, universe.size)), rising, falling], axis=1
+            ),
+            axis=1,
+        )
         mf = _memberships(x.ravel(), terms).reshape(n, x.shape[1], len(terms))
         agg = np.max(np.minimum(mf, activation[:, None, :]), axis=2)
     else:
-        mf = _memberships(universe, terms)                       # (M, T)
+        mf = _memberships(universe, terms)  # (M, T)
         agg = np.zeros((n, universe.size))
         for t in range(len(terms)):
-            np.maximum(agg, activation[:, t:t + 1] * mf[None, :, t], out=agg)
+            np.maximum(agg, activation[:, t : t + 1] * mf[None, :, t], out=agg)
         x = np.broadcast_to(universe, (n, universe.size))
     return _moment_and_area(x, agg)
 
@@ -200,8 +207,9 @@ def _model(spec: FuzzySpec) -> _Model:
     ki_universe = np.linspace(*spec.ki_range, spec.output_points)
     return _Model(
         error_terms=uniform_terms(0.0, spec.error_max, len(ERROR_TERMS)),
-        rate_terms=uniform_terms(-spec.error_rate_max_per_s, spec.error_rate_max_per_s,
-                                 len(RATE_TERMS)),
+        rate_terms=uniform_terms(
+            -spec.error_rate_max_per_s, spec.error_rate_max_per_s, len(RATE_TERMS)
+        ),
         kp_terms=uniform_terms(*spec.kp_range, len(KP_TERMS)),
         ki_terms=uniform_terms(*spec.ki_range, len(KI_TERMS)),
         kp_universe=kp_universe,
@@ -227,8 +235,9 @@ def exact_gains(spec: FuzzySpec, error_abs, error_rate_per_s) -> tuple[np.ndarra
     kp, ki : numpy.ndarray
         The defuzzified gains, same shape as the inputs [Hz] and [Hz/s].
     """
-    (kp_moment, kp_area), (ki_moment, ki_area) = _defuzzified_parts(spec, error_abs,
-                                                                    error_rate_per_s)
+    (kp_moment, kp_area), (ki_moment, ki_area) = _defuzzified_parts(
+        spec, error_abs, error_rate_per_s
+    )
     return _centroid_of(kp_moment, kp_area), _centroid_of(ki_moment, ki_area)
 
 
@@ -238,20 +247,28 @@ def _defuzzified_parts(spec: FuzzySpec, error_abs, error_rate_per_s):
     r = np.asarray(error_rate_per_s, dtype=float)
     shape = np.broadcast_shapes(e.shape, r.shape)
     e = np.clip(np.broadcast_to(e, shape).ravel(), 0.0, spec.error_max)
-    r = np.clip(np.broadcast_to(r, shape).ravel(), -spec.error_rate_max_per_s,
-                spec.error_rate_max_per_s)
+    r = np.clip(
+        np.broadcast_to(r, shape).ravel(), -spec.error_rate_max_per_s, spec.error_rate_max_per_s
+    )
     if e.size > _CHUNK:
-        chunks = [_defuzzified_parts(spec, e[k:k + _CHUNK], r[k:k + _CHUNK])
-                  for k in range(0, e.size, _CHUNK)]
-        return tuple(tuple(np.concatenate([c[out][part] for c in chunks]).reshape(shape)
-                           for part in (0, 1)) for out in (0, 1))
+        chunks = [
+            _defuzzified_parts(spec, e[k : k + _CHUNK], r[k : k + _CHUNK])
+            for k in range(0, e.size, _CHUNK)
+        ]
+        return tuple(
+            tuple(np.concatenate([c[out][part] for c in chunks]).reshape(shape) for part in (0, 1))
+            for out in (0, 1)
+        )
     m = _model(spec)
     # Rule firing strengths (N, 7, 4): AND = min of the two antecedent memberships.
-    strength = np.minimum(_memberships(r, m.rate_terms)[:, :, None],
-                          _memberships(e, m.error_terms)[:, None, :])
+    strength = np.minimum(
+        _memberships(r, m.rate_terms)[:, :, None], _memberships(e, m.error_terms)[:, None, :]
+    )
     results = []
-    for mask, terms, universe in ((m.kp_mask, m.kp_terms, m.kp_universe),
-                                  (m.ki_mask, m.ki_terms, m.ki_universe)):
+    for mask, terms, universe in (
+        (m.kp_mask, m.kp_terms, m.kp_universe),
+        (m.ki_mask, m.ki_terms, m.ki_universe),
+    ):
         # Activation of each output term: max over the rules that conclude it.
         activation = np.max(strength[:, :, :, None] * mask[None], axis=(1, 2))
         moment, area = _defuzzify(activation, terms, universe, spec.implication)
@@ -276,21 +293,24 @@ def control_system(spec: FuzzySpec):
     m = _model(spec)
     # Input universes: the breakpoints must be grid points so interpolation is exact.
     error = ctrl.Antecedent(np.linspace(0.0, spec.error_max, 301), "error_abs")
-    rate = ctrl.Antecedent(np.linspace(-spec.error_rate_max_per_s, spec.error_rate_max_per_s,
-                                       601), "error_rate")
+    rate = ctrl.Antecedent(
+        np.linspace(-spec.error_rate_max_per_s, spec.error_rate_max_per_s, 601), "error_rate"
+    )
     kp = ctrl.Consequent(m.kp_universe, "kp", defuzzify_method="centroid")
     ki = ctrl.Consequent(m.ki_universe, "ki", defuzzify_method="centroid")
-    for variable, names, terms in ((error, ERROR_TERMS, m.error_terms),
-                                   (rate, RATE_TERMS, m.rate_terms),
-                                   (kp, KP_TERMS, m.kp_terms), (ki, KI_TERMS, m.ki_terms)):
+    for variable, names, terms in (
+        (error, ERROR_TERMS, m.error_terms),
+        (rate, RATE_TERMS, m.rate_terms),
+        (kp, KP_TERMS, m.kp_terms),
+        (ki, KI_TERMS, m.ki_terms),
+    ):
         for name, abc in zip(names, terms):
             variable[name] = skfuzzy.trimf(variable.universe, abc)
     rules = []
     for row, rate_name in enumerate(RATE_TERMS):
         for col, error_name in enumerate(ERROR_TERMS):
             antecedent = rate[rate_name] & error[error_name]
-            rules.append(ctrl.Rule(antecedent, (kp[KP_TABLE[row][col]],
-                                                ki[KI_TABLE[row][col]])))
+            rules.append(ctrl.Rule(antecedent, (kp[KP_TABLE[row][col]], ki[KI_TABLE[row][col]])))
     return ctrl.ControlSystem(rules)
 
 
@@ -306,15 +326,28 @@ def _surface_tables(implication: str, output_points: int, error_cells: int):
     (``2 error_cells`` cells), outputs on [0, 1]. Returns ``(nodes, centres)``, each a tuple
     ``(kp_moment, kp_area, ki_moment, ki_area)`` of nested tuples (fast to index).
     """
-    unit = FuzzySpec(error_max=1.0, error_rate_max_per_s=1.0, kp_range=(0.0, 1.0),
-                     ki_range=(0.0, 1.0), implication=implication,
-                     output_points=output_points)
+    unit = FuzzySpec(
+        error_max=1.0,
+        error_rate_max_per_s=1.0,
+        kp_range=(0.0, 1.0),
+        ki_range=(0.0, 1.0),
+        implication=implication,
+        output_points=output_points,
+    )
     rate_cells = 2 * error_cells
     h = 1.0 / error_cells
-    grids = (np.meshgrid(np.linspace(0.0, 1.0, error_cells + 1),
-                         np.linspace(-1.0, 1.0, rate_cells + 1), indexing="ij"),
-             np.meshgrid(np.arange(error_cells) * h + 0.5 * h,
-                         np.arange(rate_cells) * h - 1.0 + 0.5 * h, indexing="ij"))
+    grids = (
+        np.meshgrid(
+            np.linspace(0.0, 1.0, error_cells + 1),
+            np.linspace(-1.0, 1.0, rate_cells + 1),
+            indexing="ij",
+        ),
+        np.meshgrid(
+            np.arange(error_cells) * h + 0.5 * h,
+            np.arange(rate_cells) * h - 1.0 + 0.5 * h,
+            indexing="ij",
+        ),
+    )
     tables = []
     for ee, rr in grids:
         (kp_m, kp_a), (ki_m, ki_a) = _defuzzified_parts(unit, ee, rr)
@@ -351,12 +384,17 @@ class GainSurface:
     """
 
     def __init__(self, spec: FuzzySpec, error_cells: int = 24):
-        if isinstance(error_cells, bool) or not isinstance(error_cells, int) \
-                or error_cells <= 0 or error_cells % 6:
+        if (
+            isinstance(error_cells, bool)
+            or not isinstance(error_cells, int)
+            or error_cells <= 0
+            or error_cells % 6
+        ):
             raise ValueError(f"error_cells must be a positive multiple of 6, got {error_cells!r}")
         self.spec = spec
-        self._nodes, self._centres = _surface_tables(spec.implication, spec.output_points,
-                                                     error_cells)
+        self._nodes, self._centres = _surface_tables(
+            spec.implication, spec.output_points, error_cells
+        )
         self._error_cells = error_cells
         self._rate_cells = 2 * error_cells
         self._error_scale = error_cells / spec.error_max
@@ -381,20 +419,22 @@ class GainSurface:
         # The triangle holding (x, y): the cell centre and the two corners of the nearest
         # edge. Barycentric weights: centre 2 * (distance to that edge), corners the rest.
         if y <= x:
-            if y <= 1.0 - x:      # bottom edge: corners (i, j), (i+1, j)
+            if y <= 1.0 - x:  # bottom edge: corners (i, j), (i+1, j)
                 wc, wa, wb = 2.0 * y, 1.0 - x - y, x - y
                 ia, ja, ib, jb = i, j, i + 1, j
-            else:                 # right edge: corners (i+1, j), (i+1, j+1)
+            else:  # right edge: corners (i+1, j), (i+1, j+1)
                 wc, wa, wb = 2.0 - 2.0 * x, x - y, x + y - 1.0
                 ia, ja, ib, jb = i + 1, j, i + 1, j + 1
-        elif y <= 1.0 - x:        # left edge: corners (i, j), (i, j+1)
+        elif y <= 1.0 - x:  # left edge: corners (i, j), (i, j+1)
             wc, wa, wb = 2.0 * x, 1.0 - x - y, y - x
             ia, ja, ib, jb = i, j, i, j + 1
-        else:                     # top edge: corners (i, j+1), (i+1, j+1)
+        else:  # top edge: corners (i, j+1), (i+1, j+1)
             wc, wa, wb = 2.0 - 2.0 * y, y - x, x + y - 1.0
             ia, ja, ib, jb = i, j + 1, i + 1, j + 1
-        values = [wc * c[i][j] + wa * t[ia][ja] + wb * t[ib][jb]
-                  for c, t in zip(self._centres, self._nodes)]
+        values = [
+            wc * c[i][j] + wa * t[ia][ja] + wb * t[ib][jb]
+            for c, t in zip(self._centres, self._nodes)
+        ]
         kp = values[0] / values[1]
         ki = values[2] / values[3]
         return self._kp_low + self._kp_span * kp, self._ki_low + self._ki_span * ki

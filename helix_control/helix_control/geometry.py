@@ -2,7 +2,7 @@
 
 Frames and conventions
 ----------------------
-- ``rotation`` is the world-from-body rotation matrix (see :mod:`helix_control.rotations`):
+- ``rotation`` is the world-from-body rotation matrix (see :mod:`helix_core.rotations`):
   ``R[:, 0]`` is the approach vector X (body +X) in world coordinates.
 - Helix ``i`` sits at body offset ``b_i = a * HELIX_OFFSETS_BODY[i]``; its world offset is
   ``p_i = R b_i / a``, so the current roll is included.
@@ -36,15 +36,8 @@ import math
 
 import numpy as np
 
-_HALF_SQRT3 = math.sqrt(3.0) / 2.0
+from helix_core.kinematics import HELIX_OFFSETS_BODY
 
-#: Row ``i`` is the unit offset ``b_i / a`` of helix ``i`` in the body frame.
-HELIX_OFFSETS_BODY = np.array([
-    [0.0, 0.0, 1.0],
-    [0.0, -_HALF_SQRT3, -0.5],
-    [0.0, _HALF_SQRT3, -0.5],
-])
-HELIX_OFFSETS_BODY.setflags(write=False)
 _OFFSETS = tuple(tuple(row) for row in HELIX_OFFSETS_BODY.tolist())
 
 #: Below this length of ``X_perp`` (with ``X . X_d < 0``) the target counts as antipodal.
@@ -87,8 +80,9 @@ def heading_error_rad(rotation, target_direction) -> float:
         The heading error in [0, pi] [rad] (computed with ``atan2`` so it is accurate near
         0 and pi).
     """
-    return heading_error_unchecked(tuple(_check_rotation(rotation)[:, 0].tolist()),
-                                   _unit(target_direction, "target_direction"))
+    return heading_error_unchecked(
+        tuple(_check_rotation(rotation)[:, 0].tolist()), _unit(target_direction, "target_direction")
+    )
 
 
 def _axes(rotation: np.ndarray) -> tuple[tuple[float, float, float], ...]:
@@ -123,8 +117,11 @@ def helix_errors(rotation, target_direction) -> np.ndarray:
         does not fade toward 180 degrees); body +Z at 180 degrees (see the module notes).
         ``sqrt(2/3 * sum(E**2))`` is ``sin(theta)`` up to 90 degrees and 1 beyond.
     """
-    return np.array(helix_errors_unchecked(_axes(_check_rotation(rotation)),
-                                           _unit(target_direction, "target_direction")))
+    return np.array(
+        helix_errors_unchecked(
+            _axes(_check_rotation(rotation)), _unit(target_direction, "target_direction")
+        )
+    )
 
 
 def helix_errors_unchecked(axes, unit_direction) -> tuple[float, float, float]:

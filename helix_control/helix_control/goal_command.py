@@ -32,8 +32,6 @@ import sys
 import time
 
 import rclpy
-from helix_msgs.msg import ControllerState
-from helix_msgs.msg import Goal as GoalMsg
 from rclpy.duration import Duration
 from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
 from rclpy.node import Node
@@ -41,7 +39,9 @@ from rclpy.parameter import Parameter
 
 from helix_control.conversions import goal_to_msg
 from helix_control.mission import Goal, Stage
-from helix_control.qos import GOAL_QOS, STATE_QOS
+from helix_msgs.msg import ControllerState
+from helix_msgs.msg import Goal as GoalMsg
+from helix_ros.qos import GOAL_QOS, STATE_QOS
 
 EXIT_HOLD, EXIT_FAULT, EXIT_USAGE, EXIT_TIMEOUT = 0, 1, 2, 3
 _PROGRESS_PERIOD_S = 0.3
@@ -67,21 +67,52 @@ def number(text: str) -> float:
 
 def build_parser() -> argparse.ArgumentParser:
     parser = _Parser(prog="goal", description="Send the helix controller a 5-DOF goal.")
-    parser.add_argument("--position", nargs=3, type=number, required=True,
-                        metavar=("X", "Y", "Z"), help="goal position, world frame [m]")
-    parser.add_argument("--approach", nargs=3, type=number, required=True,
-                        metavar=("x", "y", "z"), help="approach vector (body +X at the end)")
+    parser.add_argument(
+        "--position",
+        nargs=3,
+        type=number,
+        required=True,
+        metavar=("X", "Y", "Z"),
+        help="goal position, world frame [m]",
+    )
+    parser.add_argument(
+        "--approach",
+        nargs=3,
+        type=number,
+        required=True,
+        metavar=("x", "y", "z"),
+        help="approach vector (body +X at the end)",
+    )
     parser.add_argument("--frame", default="world", help="frame_id of the goal (default world)")
-    parser.add_argument("--position-tolerance", type=number, default=0.0, metavar="M",
-                        help="position tolerance [m] (0 = controller default)")
-    parser.add_argument("--angle-tolerance", type=number, default=0.0, metavar="RAD",
-                        help="approach tolerance [rad] (0 = controller default)")
-    parser.add_argument("--wait", action="store_true",
-                        help="follow controller_state until HOLD (0), FAULT (1) or timeout (3)")
-    parser.add_argument("--timeout", type=number, default=None, metavar="S",
-                        help="wall-clock limit [s] (default 10 without --wait, 300 with)")
-    parser.add_argument("--use-sim-time", action="store_true",
-                        help="stamp the goal with sim time from /clock")
+    parser.add_argument(
+        "--position-tolerance",
+        type=number,
+        default=0.0,
+        metavar="M",
+        help="position tolerance [m] (0 = controller default)",
+    )
+    parser.add_argument(
+        "--angle-tolerance",
+        type=number,
+        default=0.0,
+        metavar="RAD",
+        help="approach tolerance [rad] (0 = controller default)",
+    )
+    parser.add_argument(
+        "--wait",
+        action="store_true",
+        help="follow controller_state until HOLD (0), FAULT (1) or timeout (3)",
+    )
+    parser.add_argument(
+        "--timeout",
+        type=number,
+        default=None,
+        metavar="S",
+        help="wall-clock limit [s] (default 10 without --wait, 300 with)",
+    )
+    parser.add_argument(
+        "--use-sim-time", action="store_true", help="stamp the goal with sim time from /clock"
+    )
     return parser
 
 
@@ -90,8 +121,9 @@ class GoalCommandNode(Node):
 
     def __init__(self, goal: Goal, frame_id: str, use_sim_time: bool = False, **kwargs):
         kwargs.setdefault("namespace", "helix")
-        kwargs.setdefault("parameter_overrides",
-                          [Parameter("use_sim_time", value=bool(use_sim_time))])
+        kwargs.setdefault(
+            "parameter_overrides", [Parameter("use_sim_time", value=bool(use_sim_time))]
+        )
         super().__init__(f"goal_command_{os.getpid()}", **kwargs)
         self._goal = goal
         self._frame_id = frame_id
@@ -105,8 +137,9 @@ class GoalCommandNode(Node):
 
     def follow(self) -> None:
         """Subscribe to ``controller_state`` (before the goal goes out)."""
-        self._state_sub = self.create_subscription(ControllerState, "controller_state",
-                                                   self.state_callback, STATE_QOS)
+        self._state_sub = self.create_subscription(
+            ControllerState, "controller_state", self.state_callback, STATE_QOS
+        )
 
     def publish_goal(self) -> None:
         stamp = self.get_clock().now().to_msg()
@@ -130,8 +163,11 @@ class GoalCommandNode(Node):
             self._started = True
         if stage == Stage.HOLD:
             self._print_progress(msg, force=True)
-            self._finish(EXIT_HOLD, f"HOLD: distance {msg.distance_m * 1e6:.3f} um, "
-                                    f"approach error {math.degrees(msg.heading_error_rad):.4f} deg")
+            self._finish(
+                EXIT_HOLD,
+                f"HOLD: distance {msg.distance_m * 1e6:.3f} um, "
+                f"approach error {math.degrees(msg.heading_error_rad):.4f} deg",
+            )
         elif stage == Stage.FAULT:
             self._finish(EXIT_FAULT, f"FAULT: {msg.fault_reason}")
         elif stage == Stage.IDLE:
@@ -143,8 +179,11 @@ class GoalCommandNode(Node):
         now = time.monotonic()
         if force or now - self._last_print_s >= _PROGRESS_PERIOD_S:
             self._last_print_s = now
-            print(f"{msg.stage_name:<6} distance {msg.distance_m * 1e3:9.4f} mm   heading error "
-                  f"{math.degrees(msg.heading_error_rad):8.4f} deg   law {msg.law}", flush=True)
+            print(
+                f"{msg.stage_name:<6} distance {msg.distance_m * 1e3:9.4f} mm   heading error "
+                f"{math.degrees(msg.heading_error_rad):8.4f} deg   law {msg.law}",
+                flush=True,
+            )
 
     def _finish(self, outcome: int, message: str) -> None:
         self.outcome = outcome
@@ -164,8 +203,9 @@ def run(argv: list[str], context=None) -> int:
     goal, maybe wait; return the exit code. ``context`` must be initialised."""
     try:
         options = build_parser().parse_args(argv)
-        goal = Goal(options.position, options.approach, options.position_tolerance,
-                    options.angle_tolerance)
+        goal = Goal(
+            options.position, options.approach, options.position_tolerance, options.angle_tolerance
+        )
         if not options.frame.strip():
             raise ValueError("--frame must not be empty")
         if options.timeout is not None and options.timeout <= 0:
@@ -173,8 +213,9 @@ def run(argv: list[str], context=None) -> int:
     except (_UsageError, ValueError) as error:
         print(f"goal: error: {error}", file=sys.stderr)
         return EXIT_USAGE
-    timeout_s = options.timeout if options.timeout is not None else (
-        300.0 if options.wait else 10.0)
+    timeout_s = (
+        options.timeout if options.timeout is not None else (300.0 if options.wait else 10.0)
+    )
     deadline_s = time.monotonic() + timeout_s
     node = GoalCommandNode(goal, options.frame, options.use_sim_time, context=context)
     executor = SingleThreadedExecutor(context=context)
@@ -184,28 +225,38 @@ def run(argv: list[str], context=None) -> int:
             node.follow()
         publisher = node.goal_publisher
         topic = publisher.topic_name
-        if not _spin_until(executor, lambda: publisher.get_subscription_count() > 0,
-                           deadline_s):
-            print(f"goal: timeout: no subscriber on {topic} within {timeout_s:g} s "
-                  "(is the controller running, in this namespace and ROS_DOMAIN_ID?)",
-                  file=sys.stderr)
+        if not _spin_until(executor, lambda: publisher.get_subscription_count() > 0, deadline_s):
+            print(
+                f"goal: timeout: no subscriber on {topic} within {timeout_s:g} s "
+                "(is the controller running, in this namespace and ROS_DOMAIN_ID?)",
+                file=sys.stderr,
+            )
             return EXIT_TIMEOUT
         if options.wait:  # let the state subscription match too, so no state is missed
-            _spin_until(executor, lambda: node.count_publishers(
-                node.resolve_topic_name("controller_state")) > 0, deadline_s)
+            _spin_until(
+                executor,
+                lambda: node.count_publishers(node.resolve_topic_name("controller_state")) > 0,
+                deadline_s,
+            )
         node.publish_goal()
         remaining = max(0.1, deadline_s - time.monotonic())
         publisher.wait_for_all_acked(Duration(seconds=min(remaining, 5.0)))
         position = ", ".join(f"{v:g}" for v in goal.position_m.tolist())
         approach = ", ".join(f"{v:.6g}" for v in goal.approach.tolist())
-        print(f"goal: sent to {topic}: position [{position}] m, approach [{approach}], "
-              f"frame '{options.frame}'", flush=True)
+        print(
+            f"goal: sent to {topic}: position [{position}] m, approach [{approach}], "
+            f"frame '{options.frame}'",
+            flush=True,
+        )
         if not options.wait:
             return EXIT_HOLD
         if not _spin_until(executor, lambda: node.outcome is not None, deadline_s):
             last = node._last_state
-            where = f" (last stage {last.stage_name})" if last is not None else \
-                " (no controller_state received)"
+            where = (
+                f" (last stage {last.stage_name})"
+                if last is not None
+                else " (no controller_state received)"
+            )
             print(f"goal: timeout after {timeout_s:g} s{where}", file=sys.stderr)
             return EXIT_TIMEOUT
         stream = sys.stdout if node.outcome == EXIT_HOLD else sys.stderr

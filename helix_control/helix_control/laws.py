@@ -71,8 +71,9 @@ def pi_output(kp_hz: float, integral_hz, error):
     return kp_hz * error + integral_hz
 
 
-def pi_state_update(integral_hz, error, ki_hz_per_s, dt_s: float, saturation_excess_hz,
-                    antiwindup_time_s: float):
+def pi_state_update(
+    integral_hz, error, ki_hz_per_s, dt_s: float, saturation_excess_hz, antiwindup_time_s: float
+):
     """Next integral state (forward Euler) with back-calculation anti-windup.
 
     ``integral += dt * (ki * error + (saturated - unsaturated) / antiwindup_time_s)``;
@@ -103,8 +104,12 @@ class Law(Protocol):
 
 
 def _check_positive(name: str, value: float) -> float:
-    if isinstance(value, bool) or not isinstance(value, (int, float)) \
-            or not math.isfinite(value) or value <= 0:
+    if (
+        isinstance(value, bool)
+        or not isinstance(value, (int, float))
+        or not math.isfinite(value)
+        or value <= 0
+    ):
         raise ValueError(f"{name} must be a finite number > 0, got {value!r}")
     return float(value)
 
@@ -141,8 +146,7 @@ class PLaw:
 
     def update(self, errors, dt_s: float) -> np.ndarray:
         gain = self.gain_hz
-        return np.array(_saturated(tuple(gain * e for e in _as_errors(errors)),
-                                   self.omega_max_hz))
+        return np.array(_saturated(tuple(gain * e for e in _as_errors(errors)), self.omega_max_hz))
 
     @property
     def gains(self) -> tuple[float, float]:
@@ -169,8 +173,9 @@ class PILaw:
 
     name = "pi"
 
-    def __init__(self, kp_hz: float, ki_hz_per_s: float, omega_max_hz: float,
-                 antiwindup_time_s: float):
+    def __init__(
+        self, kp_hz: float, ki_hz_per_s: float, omega_max_hz: float, antiwindup_time_s: float
+    ):
         self.kp_hz = _check_positive("kp_hz", kp_hz)
         self.ki_hz_per_s = _check_positive("ki_hz_per_s", ki_hz_per_s)
         self.omega_max_hz = _check_positive("omega_max_hz", omega_max_hz)
@@ -184,8 +189,9 @@ class PILaw:
         e = np.array(_as_errors(errors))
         raw = pi_output(self.kp_hz, self._integral_hz, e)
         rates = saturate_rates(raw, self.omega_max_hz)
-        integral = pi_state_update(self._integral_hz, e, self.ki_hz_per_s, dt_s, rates - raw,
-                                   self.antiwindup_time_s)
+        integral = pi_state_update(
+            self._integral_hz, e, self.ki_hz_per_s, dt_s, rates - raw, self.antiwindup_time_s
+        )
         self._integral_hz = integral - integral.mean()
         return rates
 
@@ -221,15 +227,23 @@ class FuzzyPILaw:
 
     name = "fuzzy_pi"
 
-    def __init__(self, spec: FuzzySpec, kp_scale: float, ki_scale: float, omega_max_hz: float,
-                 derivative_filter_time_s: float, antiwindup_time_s: float,
-                 surface: GainSurface | None = None):
+    def __init__(
+        self,
+        spec: FuzzySpec,
+        kp_scale: float,
+        ki_scale: float,
+        omega_max_hz: float,
+        derivative_filter_time_s: float,
+        antiwindup_time_s: float,
+        surface: GainSurface | None = None,
+    ):
         self.spec = spec
         self.kp_scale = _check_positive("kp_scale", kp_scale)
         self.ki_scale = _check_positive("ki_scale", ki_scale)
         self.omega_max_hz = _check_positive("omega_max_hz", omega_max_hz)
-        self.derivative_filter_time_s = _check_positive("derivative_filter_time_s",
-                                                        derivative_filter_time_s)
+        self.derivative_filter_time_s = _check_positive(
+            "derivative_filter_time_s", derivative_filter_time_s
+        )
         self.antiwindup_time_s = _check_positive("antiwindup_time_s", antiwindup_time_s)
         self.surface = GainSurface(spec) if surface is None else surface
         self.reset()
@@ -262,8 +276,13 @@ class FuzzyPILaw:
         if dt_s > 0.0:
             for k in range(2):
                 self._integral_hz[k] = pi_state_update(
-                    self._integral_hz[k], errs[k], self._ki[k], dt_s,
-                    rates[k] - raw[k], self.antiwindup_time_s)
+                    self._integral_hz[k],
+                    errs[k],
+                    self._ki[k],
+                    dt_s,
+                    rates[k] - raw[k],
+                    self.antiwindup_time_s,
+                )
         return np.array(rates)
 
     @property
@@ -304,13 +323,17 @@ class SwitchedLaw:
 
     name = "proposed"
 
-    def __init__(self, coarse: PLaw, fine: FuzzyPILaw, switch_angle_rad: float,
-                 hysteresis_rad: float):
+    def __init__(
+        self, coarse: PLaw, fine: FuzzyPILaw, switch_angle_rad: float, hysteresis_rad: float
+    ):
         self.coarse = coarse
         self.fine = fine
         self.switch_angle_rad = _check_positive("switch_angle_rad", switch_angle_rad)
-        if isinstance(hysteresis_rad, bool) or not math.isfinite(hysteresis_rad) \
-                or hysteresis_rad < 0:
+        if (
+            isinstance(hysteresis_rad, bool)
+            or not math.isfinite(hysteresis_rad)
+            or hysteresis_rad < 0
+        ):
             raise ValueError(f"hysteresis_rad must be finite and >= 0, got {hysteresis_rad!r}")
         self.hysteresis_rad = float(hysteresis_rad)
         self._fine_active = False

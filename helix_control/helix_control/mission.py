@@ -36,8 +36,8 @@ import numpy as np
 from helix_control.fuzzy import IMPLICATIONS, FuzzySpec, GainSurface
 from helix_control.geometry import heading_error_unchecked, helix_errors_unchecked
 from helix_control.laws import FuzzyPILaw, PILaw, PLaw, SwitchedLaw, saturate_about
-from helix_control.rotations import quat_to_axes
-from helix_control.validation import finite_vector
+from helix_core.rotations import quat_to_axes
+from helix_core.validation import finite_vector
 
 LAWS = ("p", "pi", "fuzzy_pi", "proposed")
 MODES = ("paper", "steer")
@@ -88,8 +88,12 @@ class Goal:
         object.__setattr__(self, "approach", approach)
         for name in ("position_tolerance_m", "angle_tolerance_rad"):
             value = getattr(self, name)
-            if isinstance(value, bool) or not isinstance(value, (int, float)) \
-                    or not math.isfinite(value) or value < 0:
+            if (
+                isinstance(value, bool)
+                or not isinstance(value, (int, float))
+                or not math.isfinite(value)
+                or value < 0
+            ):
                 raise ValueError(f"{name} must be finite and >= 0 (0 = default), got {value!r}")
             object.__setattr__(self, name, float(value))
 
@@ -131,31 +135,41 @@ class MissionParams:
             value = getattr(self, spec.name)
             if spec.type_name == "str":
                 if value not in spec.choices:
-                    raise ValueError(f"{spec.name} must be one of {', '.join(spec.choices)}, "
-                                     f"got {value!r}")
+                    raise ValueError(
+                        f"{spec.name} must be one of {', '.join(spec.choices)}, got {value!r}"
+                    )
                 continue
-            if isinstance(value, bool) or not isinstance(value, (int, float)) \
-                    or not math.isfinite(value):
+            if (
+                isinstance(value, bool)
+                or not isinstance(value, (int, float))
+                or not math.isfinite(value)
+            ):
                 raise ValueError(f"{spec.name} must be a finite number, got {value!r}")
             low, high = spec.bounds
             above_low = value >= low if spec.low_inclusive else value > low
             if not (above_low and value <= high):
                 bracket = "[" if spec.low_inclusive else "("
-                raise ValueError(f"{spec.name} must be in {bracket}{low:g}, {high:g}] "
-                                 f"{spec.unit}, got {value!r}".replace(" ,", ","))
+                raise ValueError(
+                    f"{spec.name} must be in {bracket}{low:g}, {high:g}] "
+                    f"{spec.unit}, got {value!r}".replace(" ,", ",")
+                )
             object.__setattr__(self, spec.name, float(value))
         if self.switch_angle_rad + self.switch_hysteresis_rad >= math.pi / 2:
             raise ValueError("switch_angle_rad + switch_hysteresis_rad must be below 90 degrees")
         if self.realign_angle_rad <= self.align_threshold_rad:
-            raise ValueError("realign_angle_rad must exceed align_threshold_rad, or SWIM and "
-                             "ALIGN would hand over to each other at once")
+            raise ValueError(
+                "realign_angle_rad must exceed align_threshold_rad, or SWIM and "
+                "ALIGN would hand over to each other at once"
+            )
 
     @property
     def fuzzy_spec(self) -> FuzzySpec:
         """The fuzzy system these parameters select (paper output ranges, unscaled)."""
-        return FuzzySpec(error_max=self.fuzzy_error_max,
-                         error_rate_max_per_s=self.fuzzy_error_rate_max_per_s,
-                         implication=self.fuzzy_implication)
+        return FuzzySpec(
+            error_max=self.fuzzy_error_max,
+            error_rate_max_per_s=self.fuzzy_error_rate_max_per_s,
+            implication=self.fuzzy_implication,
+        )
 
 
 @dataclass(frozen=True)
@@ -176,59 +190,101 @@ class MissionParamSpec:
     low_inclusive: bool = False
 
 
-def _spec(name, unit, description, bounds=(0.0, math.inf), choices=(),
-          low_inclusive=False) -> MissionParamSpec:
+def _spec(
+    name, unit, description, bounds=(0.0, math.inf), choices=(), low_inclusive=False
+) -> MissionParamSpec:
     default = MissionParams.__dataclass_fields__[name].default
     type_name = "str" if isinstance(default, str) else "float"
-    return MissionParamSpec(name, type_name, unit, default, description, bounds, choices,
-                            low_inclusive)
+    return MissionParamSpec(
+        name, type_name, unit, default, description, bounds, choices, low_inclusive
+    )
 
 
 _HALF_PI = math.pi / 2
 #: Name, type, unit, default, description (and bounds) of every :class:`MissionParams` field.
 MISSION_PARAMETERS: tuple[MissionParamSpec, ...] = (
-    _spec("law", "", "orientation law: p, pi, fuzzy_pi or proposed (P above the switch "
-          "angle, fuzzy-PI inside)", choices=LAWS),
-    _spec("mode", "", "paper: straight swim once aligned; steer: heading correction while "
-          "swimming", choices=MODES),
+    _spec(
+        "law",
+        "",
+        "orientation law: p, pi, fuzzy_pi or proposed (P above the switch angle, fuzzy-PI inside)",
+        choices=LAWS,
+    ),
+    _spec(
+        "mode",
+        "",
+        "paper: straight swim once aligned; steer: heading correction while swimming",
+        choices=MODES,
+    ),
     _spec("omega_max_hz", "Hz", "limit of each commanded helix rate"),
     _spec("position_tolerance_m", "m", "default position tolerance of a goal"),
-    _spec("angle_tolerance_rad", "rad", "default approach-vector tolerance of a goal",
-          bounds=(0.0, _HALF_PI)),
-    _spec("align_threshold_rad", "rad", "ALIGN -> SWIM once the heading error to the goal "
-          "is within this ('almost aligned'); at most 60 degrees", bounds=(0.0, math.pi / 3)),
-    _spec("realign_angle_rad", "rad", "steer mode: SWIM -> ALIGN if the heading error "
-          "exceeds this", bounds=(0.0, math.pi)),
-    _spec("reacquire_factor", "", "HOLD/ORIENT leave when an error exceeds this many "
-          "tolerances (hysteresis)", bounds=(1.0, math.inf)),
+    _spec(
+        "angle_tolerance_rad",
+        "rad",
+        "default approach-vector tolerance of a goal",
+        bounds=(0.0, _HALF_PI),
+    ),
+    _spec(
+        "align_threshold_rad",
+        "rad",
+        "ALIGN -> SWIM once the heading error to the goal "
+        "is within this ('almost aligned'); at most 60 degrees",
+        bounds=(0.0, math.pi / 3),
+    ),
+    _spec(
+        "realign_angle_rad",
+        "rad",
+        "steer mode: SWIM -> ALIGN if the heading error exceeds this",
+        bounds=(0.0, math.pi),
+    ),
+    _spec(
+        "reacquire_factor",
+        "",
+        "HOLD/ORIENT leave when an error exceeds this many tolerances (hysteresis)",
+        bounds=(1.0, math.inf),
+    ),
     _spec("p_gain", "Hz", "gain of the P law (rate per unit helix error)"),
-    _spec("coarse_p_gain", "Hz", "gain of the proposed law's P stage above the switch "
-          "angle"),
-    _spec("steer_gain", "Hz", "steer mode: heading correction per unit helix error while "
-          "swimming"),
-    _spec("swim_gain_hz_per_m", "Hz/m", "swim rate per metre of distance to go along the "
-          "approach vector (capped at omega_max_hz)"),
+    _spec("coarse_p_gain", "Hz", "gain of the proposed law's P stage above the switch angle"),
+    _spec("steer_gain", "Hz", "steer mode: heading correction per unit helix error while swimming"),
+    _spec(
+        "swim_gain_hz_per_m",
+        "Hz/m",
+        "swim rate per metre of distance to go along the approach vector (capped at omega_max_hz)",
+    ),
     _spec("pi_kp", "Hz", "proportional gain of the fixed PI law"),
     _spec("pi_ki", "Hz/s", "integral gain of the fixed PI law"),
     _spec("fuzzy_kp_scale", "", "factor on the fuzzy Kp output (1 = the paper's [0, 25])"),
     _spec("fuzzy_ki_scale", "", "factor on the fuzzy Ki output (1 = the paper's [-1, 1])"),
-    _spec("fuzzy_implication", "", "fuzzy implication: product (the paper) or min",
-          choices=IMPLICATIONS),
+    _spec(
+        "fuzzy_implication",
+        "",
+        "fuzzy implication: product (the paper) or min",
+        choices=IMPLICATIONS,
+    ),
     _spec("fuzzy_error_max", "", "|E| universe is [0, this]", bounds=(0.0, 1.0)),
     _spec("fuzzy_error_rate_max_per_s", "1/s", "d|E|/dt universe is [-this, this]"),
     _spec("derivative_filter_time_s", "s", "time constant of the d|E|/dt filter"),
     _spec("antiwindup_time_s", "s", "back-calculation tracking time of the PI integrals"),
-    _spec("switch_angle_rad", "rad", "proposed law: fuzzy-PI below this heading error, P "
-          "above", bounds=(0.0, _HALF_PI)),
-    _spec("switch_hysteresis_rad", "rad", "proposed law: back to P only above switch angle "
-          "+ this", bounds=(0.0, _HALF_PI), low_inclusive=True),
+    _spec(
+        "switch_angle_rad",
+        "rad",
+        "proposed law: fuzzy-PI below this heading error, P above",
+        bounds=(0.0, _HALF_PI),
+    ),
+    _spec(
+        "switch_hysteresis_rad",
+        "rad",
+        "proposed law: back to P only above switch angle + this",
+        bounds=(0.0, _HALF_PI),
+        low_inclusive=True,
+    ),
 )
 
 _SPECS = {spec.name: spec for spec in MISSION_PARAMETERS}
 
 
-def mission_params_from_overrides(overrides: Mapping[str, object],
-                                  base: MissionParams | None = None) -> MissionParams:
+def mission_params_from_overrides(
+    overrides: Mapping[str, object], base: MissionParams | None = None
+) -> MissionParams:
     """``base`` (default: all defaults) with ``overrides`` applied and validated.
 
     Parameters
@@ -244,8 +300,9 @@ def mission_params_from_overrides(overrides: Mapping[str, object],
     params = MissionParams() if base is None else base
     unknown = sorted(set(overrides) - set(_SPECS))
     if unknown:
-        raise ValueError(f"unknown mission parameter(s) {', '.join(unknown)}; known: "
-                         f"{', '.join(_SPECS)}")
+        raise ValueError(
+            f"unknown mission parameter(s) {', '.join(unknown)}; known: {', '.join(_SPECS)}"
+        )
     converted = {}
     for name, value in overrides.items():
         spec = _SPECS[name]
@@ -302,13 +359,23 @@ def build_law(params: MissionParams):
     if params.law == "pi":
         return PILaw(params.pi_kp, params.pi_ki, omega, params.antiwindup_time_s)
     spec = params.fuzzy_spec
-    fuzzy = FuzzyPILaw(spec, params.fuzzy_kp_scale, params.fuzzy_ki_scale, omega,
-                       params.derivative_filter_time_s, params.antiwindup_time_s,
-                       GainSurface(spec))
+    fuzzy = FuzzyPILaw(
+        spec,
+        params.fuzzy_kp_scale,
+        params.fuzzy_ki_scale,
+        omega,
+        params.derivative_filter_time_s,
+        params.antiwindup_time_s,
+        GainSurface(spec),
+    )
     if params.law == "fuzzy_pi":
         return fuzzy
-    return SwitchedLaw(PLaw(params.coarse_p_gain, omega), fuzzy, params.switch_angle_rad,
-                       params.switch_hysteresis_rad)
+    return SwitchedLaw(
+        PLaw(params.coarse_p_gain, omega),
+        fuzzy,
+        params.switch_angle_rad,
+        params.switch_hysteresis_rad,
+    )
 
 
 _ZERO3 = np.zeros(3)
@@ -363,8 +430,13 @@ class Mission:
     def fault(self, reason: str) -> MissionOutput:
         """Go to FAULT with ``reason`` and return the zero-rate output."""
         self._enter(Stage.FAULT)
-        return MissionOutput(rates_hz=_ZERO3.copy(), stage=Stage.FAULT, law="none",
-                             mode=self._params.mode, fault_reason=str(reason))
+        return MissionOutput(
+            rates_hz=_ZERO3.copy(),
+            stage=Stage.FAULT,
+            law="none",
+            mode=self._params.mode,
+            fault_reason=str(reason),
+        )
 
     def _enter(self, stage: Stage) -> None:
         self.stage = stage
@@ -374,8 +446,10 @@ class Mission:
 
     def _tolerances(self) -> tuple[float, float]:
         goal, params = self.goal, self._params
-        return (goal.position_tolerance_m or params.position_tolerance_m,
-                goal.angle_tolerance_rad or params.angle_tolerance_rad)
+        return (
+            goal.position_tolerance_m or params.position_tolerance_m,
+            goal.angle_tolerance_rad or params.angle_tolerance_rad,
+        )
 
     def update(self, t_s: float, position_m, orientation_xyzw) -> MissionOutput:
         """One control step from a pose measured at ``t_s``.
@@ -405,8 +479,10 @@ class Mission:
             px, py, pz = (float(c) for c in position_m)
             qx, qy, qz, qw = (float(c) for c in orientation_xyzw)
         except (TypeError, ValueError):
-            return self.fault("position must be 3 numbers and orientation 4 numbers, got "
-                              f"{position_m!r}, {orientation_xyzw!r}")
+            return self.fault(
+                "position must be 3 numbers and orientation 4 numbers, got "
+                f"{position_m!r}, {orientation_xyzw!r}"
+            )
         if not all(map(math.isfinite, (px, py, pz))):
             return self.fault(f"position is not finite: {[px, py, pz]}")
         if not all(map(math.isfinite, (qx, qy, qz, qw))):
@@ -424,8 +500,9 @@ class Mission:
         if self.goal is None:
             self.stage = Stage.IDLE
         if self.stage == Stage.IDLE:
-            return MissionOutput(rates_hz=_ZERO3.copy(), stage=Stage.IDLE, law="none",
-                                 mode=self._params.mode)
+            return MissionOutput(
+                rates_hz=_ZERO3.copy(), stage=Stage.IDLE, law="none", mode=self._params.mode
+            )
         axes = quat_to_axes((qx / norm, qy / norm, qz / norm, qw / norm))
         return self._step(dt_s, (px, py, pz), axes)
 
@@ -443,24 +520,28 @@ class Mission:
         approach_error = heading_error_unchecked(x_axis, approach)
         for _ in range(len(Stage)):
             stage = self.stage
-            if stage in (Stage.ORIENT, Stage.HOLD) \
-                    and distance > params.reacquire_factor * position_tolerance_m:
+            if (
+                stage in (Stage.ORIENT, Stage.HOLD)
+                and distance > params.reacquire_factor * position_tolerance_m
+            ):
                 self._enter(Stage.ALIGN)
                 continue
             if stage == Stage.HOLD:
                 if approach_error > params.reacquire_factor * angle_tolerance_rad:
                     self._enter(Stage.ORIENT)
                     continue
-                return self._output((0.0, 0.0, 0.0), "none", approach_error, distance,
-                                    (0.0, 0.0, 0.0), (0.0, 0.0))
+                return self._output(
+                    (0.0, 0.0, 0.0), "none", approach_error, distance, (0.0, 0.0, 0.0), (0.0, 0.0)
+                )
             if stage == Stage.ORIENT:
                 if approach_error <= angle_tolerance_rad:
                     self._enter(Stage.HOLD)
                     continue
                 errors = helix_errors_unchecked(axes, approach)
                 rates = self._law.update(errors, dt_s)
-                return self._output(rates, self._law.active, approach_error, distance, errors,
-                                    self._law.gains)
+                return self._output(
+                    rates, self._law.active, approach_error, distance, errors, self._law.gains
+                )
             # ALIGN or SWIM: the target direction is the goal position.
             if distance <= position_tolerance_m:
                 self._enter(Stage.ORIENT)
@@ -473,12 +554,14 @@ class Mission:
                     self._enter(Stage.SWIM)
                     continue
                 rates = self._law.update(errors, dt_s)
-                return self._output(rates, self._law.active, heading, distance, errors,
-                                    self._law.gains)
+                return self._output(
+                    rates, self._law.active, heading, distance, errors, self._law.gains
+                )
             # SWIM
             along = delta[0] * x_axis[0] + delta[1] * x_axis[1] + delta[2] * x_axis[2]
             if along <= 0.25 * position_tolerance_m or (
-                    params.mode == "steer" and heading > params.realign_angle_rad):
+                params.mode == "steer" and heading > params.realign_angle_rad
+            ):
                 self._enter(Stage.ALIGN)
                 continue
             swim_hz = min(params.omega_max_hz, params.swim_gain_hz_per_m * along)
@@ -498,8 +581,14 @@ class Mission:
     def _output(self, rates, law, heading, distance, errors, gains) -> MissionOutput:
         """``rates`` and ``errors``: float tuples, or fresh arrays from a law (kept, not
         copied again)."""
-        return MissionOutput(rates_hz=np.asarray(rates, dtype=float), stage=self.stage,
-                             law=law, mode=self._params.mode, heading_error_rad=float(heading),
-                             distance_m=float(distance),
-                             errors=np.asarray(errors, dtype=float), kp=float(gains[0]),
-                             ki=float(gains[1]))
+        return MissionOutput(
+            rates_hz=np.asarray(rates, dtype=float),
+            stage=self.stage,
+            law=law,
+            mode=self._params.mode,
+            heading_error_rad=float(heading),
+            distance_m=float(distance),
+            errors=np.asarray(errors, dtype=float),
+            kp=float(gains[0]),
+            ki=float(gains[1]),
+        )

@@ -21,28 +21,63 @@ def generate_launch_description():
     controller_yaml = get_package_share_directory("helix_control") + "/config/controller.yaml"
     namespace = LaunchConfiguration("namespace")
     use_sim_time = ParameterValue(LaunchConfiguration("use_sim_time"), value_type=bool)
-    return LaunchDescription([
-        DeclareLaunchArgument("namespace", default_value="helix",
-                              description="namespace of the graph (one per robot)"),
-        DeclareLaunchArgument("use_sim_time", default_value="true",
-                              description="controller and bridge follow the simulator's /clock"),
-        DeclareLaunchArgument("real_time_factor", default_value="1.0",
-                              description="sim seconds per wall second"),
-        DeclareLaunchArgument("lockstep", default_value="false",
-                              description="simulator holds sim time until each pose is answered"),
-        DeclareLaunchArgument("bridge", default_value="false",
-                              description="also start the Rerun bridge"),
-        Node(package="helix_sim", executable="simulator", name="simulator",
-             namespace=namespace, output="screen",
-             parameters=[simulator_yaml, {
-                 "real_time_factor": ParameterValue(LaunchConfiguration("real_time_factor"),
-                                                    value_type=float),
-                 "lockstep": ParameterValue(LaunchConfiguration("lockstep"), value_type=bool)}]),
-        Node(package="helix_control", executable="controller", name="controller",
-             namespace=namespace, output="screen",
-             parameters=[controller_yaml, {"use_sim_time": use_sim_time}]),
-        Node(package="helix_control", executable="rerun_bridge", name="rerun_bridge",
-             namespace=namespace, output="screen",
-             parameters=[{"use_sim_time": use_sim_time}],
-             condition=IfCondition(LaunchConfiguration("bridge"))),
-    ])
+    return LaunchDescription(
+        [
+            DeclareLaunchArgument(
+                "namespace",
+                default_value="helix",
+                description="namespace of the graph (one per robot)",
+            ),
+            DeclareLaunchArgument(
+                "use_sim_time",
+                default_value="true",
+                description="controller and bridge follow the simulator's /clock",
+            ),
+            DeclareLaunchArgument(
+                "real_time_factor", default_value="1.0", description="sim seconds per wall second"
+            ),
+            DeclareLaunchArgument(
+                "lockstep",
+                default_value="false",
+                description="simulator holds sim time until each pose is answered",
+            ),
+            DeclareLaunchArgument(
+                "bridge", default_value="false", description="also start the Rerun bridge"
+            ),
+            Node(
+                package="helix_sim",
+                executable="simulator",
+                name="simulator",
+                namespace=namespace,
+                output="screen",
+                parameters=[
+                    simulator_yaml,
+                    {
+                        "real_time_factor": ParameterValue(
+                            LaunchConfiguration("real_time_factor"), value_type=float
+                        ),
+                        "lockstep": ParameterValue(
+                            LaunchConfiguration("lockstep"), value_type=bool
+                        ),
+                    },
+                ],
+            ),
+            Node(
+                package="helix_control",
+                executable="controller",
+                name="controller",
+                namespace=namespace,
+                output="screen",
+                parameters=[controller_yaml, {"use_sim_time": use_sim_time}],
+            ),
+            Node(
+                package="helix_control",
+                executable="rerun_bridge",
+                name="rerun_bridge",
+                namespace=namespace,
+                output="screen",
+                parameters=[{"use_sim_time": use_sim_time}],
+                condition=IfCondition(LaunchConfiguration("bridge")),
+            ),
+        ]
+    )

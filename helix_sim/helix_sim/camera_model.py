@@ -46,7 +46,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from helix_control.rotations import quat_from_rotvec, quat_multiply, quat_normalize
+from helix_core.rotations import quat_from_rotvec, quat_multiply, quat_normalize
 
 
 def _number(name: str, value, *, minimum: float | None = None, allow_inf: bool = False) -> float:
@@ -104,16 +104,20 @@ class CameraParams:
         for name in ("position_noise_m", "angle_noise_rad", "latency_min_s", "latency_max_s"):
             object.__setattr__(self, name, _number(name, getattr(self, name), minimum=0.0))
         if self.latency_min_s > self.latency_max_s:
-            raise ValueError(f"latency_min_s ({self.latency_min_s:g}) must not exceed "
-                             f"latency_max_s ({self.latency_max_s:g})")
+            raise ValueError(
+                f"latency_min_s ({self.latency_min_s:g}) must not exceed "
+                f"latency_max_s ({self.latency_max_s:g})"
+            )
         drop = _number("drop_probability", self.drop_probability, minimum=0.0)
         if drop >= 1.0:
             raise ValueError(f"drop_probability must be below 1, got {self.drop_probability!r}")
         object.__setattr__(self, "drop_probability", drop)
         object.__setattr__(self, "outage_start_s", _number("outage_start_s", self.outage_start_s))
-        object.__setattr__(self, "outage_duration_s",
-                           _number("outage_duration_s", self.outage_duration_s, minimum=0.0,
-                                   allow_inf=True))
+        object.__setattr__(
+            self,
+            "outage_duration_s",
+            _number("outage_duration_s", self.outage_duration_s, minimum=0.0, allow_inf=True),
+        )
         if isinstance(self.seed, bool) or not isinstance(self.seed, int) or self.seed < 0:
             raise ValueError(f"seed must be a non-negative integer, got {self.seed!r}")
 
@@ -124,10 +128,12 @@ class CameraParams:
 
     def in_outage(self, t_s: float) -> bool:
         """True if a frame stamped ``t_s`` falls in the outage."""
-        return (self.outage_duration_s > 0.0
-                and self.outage_start_s <= t_s < self.outage_start_s + self.outage_duration_s)
+        return (
+            self.outage_duration_s > 0.0
+            and self.outage_start_s <= t_s < self.outage_start_s + self.outage_duration_s
+        )
 
-    def replace(self, **changes) -> "CameraParams":
+    def replace(self, **changes) -> CameraParams:
         """A validated copy with ``changes``."""
         return dataclasses.replace(self, **changes)
 
@@ -258,8 +264,9 @@ class CameraModel:
         if params.position_noise_m > 0.0:
             position = position + params.position_noise_m * position_noise
         if params.angle_noise_rad > 0.0:
-            orientation = quat_normalize(quat_multiply(
-                orientation, quat_from_rotvec(params.angle_noise_rad * angle_noise)))
+            orientation = quat_normalize(
+                quat_multiply(orientation, quat_from_rotvec(params.angle_noise_rad * angle_noise))
+            )
         release = max(stamp_s + latency, self._last_release_s)
         self._last_release_s = release
         frame = Frame(stamp_s, release, position.copy(), orientation.copy())

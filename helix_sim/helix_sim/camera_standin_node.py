@@ -33,11 +33,15 @@ from geometry_msgs.msg import PoseStamped
 from rcl_interfaces.msg import SetParametersResult
 from rclpy.node import Node
 
-from helix_control.conversions import (NodeParameter, parameter_default, parameter_descriptor,
-                                       parameter_value, pose_from_msg, pose_to_msg, s_to_stamp,
-                                       stamp_to_s)
-from helix_control.node_main import run_node
-from helix_control.qos import POSE_QOS
+from helix_ros.messages import pose_from_msg, pose_to_msg, s_to_stamp, stamp_to_s
+from helix_ros.node_main import run_node
+from helix_ros.parameters import (
+    NodeParameter,
+    parameter_default,
+    parameter_descriptor,
+    parameter_value,
+)
+from helix_ros.qos import POSE_QOS
 from helix_sim.camera_model import CameraModel, CameraParams
 
 _DEFAULTS = CameraParams()
@@ -45,20 +49,55 @@ _DEFAULTS = CameraParams()
 #: The node's parameters: the fields of :class:`CameraParams`.
 CAMERA_PARAMETERS: tuple[NodeParameter, ...] = (
     NodeParameter("rate_hz", "float", "Hz", _DEFAULTS.rate_hz, "frame rate"),
-    NodeParameter("position_noise_m", "float", "m", _DEFAULTS.position_noise_m,
-                  "position noise standard deviation per world axis"),
-    NodeParameter("angle_noise_rad", "float", "rad", _DEFAULTS.angle_noise_rad,
-                  "orientation noise standard deviation per body axis (rotation vector)"),
-    NodeParameter("latency_min_s", "float", "s", _DEFAULTS.latency_min_s,
-                  "shortest delay from the time a pose was true to its publication"),
-    NodeParameter("latency_max_s", "float", "s", _DEFAULTS.latency_max_s,
-                  "longest delay (uniform in between; frames stay in order)"),
-    NodeParameter("drop_probability", "float", "", _DEFAULTS.drop_probability,
-                  "probability that a frame is lost, in [0, 1)"),
-    NodeParameter("outage_start_s", "float", "s", _DEFAULTS.outage_start_s,
-                  "start of a camera outage, node clock"),
-    NodeParameter("outage_duration_s", "float", "s", _DEFAULTS.outage_duration_s,
-                  "length of the outage (0 = none)"),
+    NodeParameter(
+        "position_noise_m",
+        "float",
+        "m",
+        _DEFAULTS.position_noise_m,
+        "position noise standard deviation per world axis",
+    ),
+    NodeParameter(
+        "angle_noise_rad",
+        "float",
+        "rad",
+        _DEFAULTS.angle_noise_rad,
+        "orientation noise standard deviation per body axis (rotation vector)",
+    ),
+    NodeParameter(
+        "latency_min_s",
+        "float",
+        "s",
+        _DEFAULTS.latency_min_s,
+        "shortest delay from the time a pose was true to its publication",
+    ),
+    NodeParameter(
+        "latency_max_s",
+        "float",
+        "s",
+        _DEFAULTS.latency_max_s,
+        "longest delay (uniform in between; frames stay in order)",
+    ),
+    NodeParameter(
+        "drop_probability",
+        "float",
+        "",
+        _DEFAULTS.drop_probability,
+        "probability that a frame is lost, in [0, 1)",
+    ),
+    NodeParameter(
+        "outage_start_s",
+        "float",
+        "s",
+        _DEFAULTS.outage_start_s,
+        "start of a camera outage, node clock",
+    ),
+    NodeParameter(
+        "outage_duration_s",
+        "float",
+        "s",
+        _DEFAULTS.outage_duration_s,
+        "length of the outage (0 = none)",
+    ),
     NodeParameter("seed", "int", "", _DEFAULTS.seed, "seed of all randomness (start-up only)"),
 )
 
@@ -74,17 +113,21 @@ class CameraStandinNode(Node):
         super().__init__("camera_standin", **kwargs)
         self._specs = {spec.name: spec for spec in CAMERA_PARAMETERS}
         for spec in CAMERA_PARAMETERS:
-            self.declare_parameter(spec.name, parameter_default(spec),
-                                   parameter_descriptor(spec))
-        params = CameraParams(**{name: parameter_value(spec, self.get_parameter(name).value)
-                                 for name, spec in self._specs.items()})
+            self.declare_parameter(spec.name, parameter_default(spec), parameter_descriptor(spec))
+        params = CameraParams(
+            **{
+                name: parameter_value(spec, self.get_parameter(name).value)
+                for name, spec in self._specs.items()
+            }
+        )
         self._model = CameraModel(params)
         self._frame_id = ""
         self._in_outage = False
 
         self._pose_pub = self.create_publisher(PoseStamped, "camera/pose", POSE_QOS)
-        self._truth_sub = self.create_subscription(PoseStamped, "pose_truth",
-                                                   self.truth_callback, POSE_QOS)
+        self._truth_sub = self.create_subscription(
+            PoseStamped, "pose_truth", self.truth_callback, POSE_QOS
+        )
         # One timer, re-armed for the next frame's release time (node clock).
         self._release_timer = self.create_timer(1.0, self.release_callback)
         self._release_timer.cancel()
@@ -92,7 +135,8 @@ class CameraStandinNode(Node):
         self.get_logger().info(
             f"camera at {params.rate_hz:g} Hz, latency {params.latency_min_s * 1e3:g}-"
             f"{params.latency_max_s * 1e3:g} ms, noise {params.position_noise_m:g} m / "
-            f"{params.angle_noise_rad:g} rad, drop probability {params.drop_probability:g}")
+            f"{params.angle_noise_rad:g} rad, drop probability {params.drop_probability:g}"
+        )
 
     @property
     def model(self) -> CameraModel:
@@ -112,14 +156,15 @@ class CameraStandinNode(Node):
                 changes[spec.name] = parameter_value(spec, parameter.value)
             params = dataclasses.replace(self._model.params, **changes)
         except (ValueError, TypeError) as error:
-            self.get_logger().warn(f"parameter change refused: {error}",
-                                   throttle_duration_sec=_LOG_PERIOD_S)
+            self.get_logger().warn(
+                f"parameter change refused: {error}", throttle_duration_sec=_LOG_PERIOD_S
+            )
             return SetParametersResult(successful=False, reason=str(error))
         self._model.set_params(params)
         if "outage_start_s" in changes or "outage_duration_s" in changes:
             self.get_logger().info(
-                f"outage set: from {params.outage_start_s:.3f} s for "
-                f"{params.outage_duration_s:g} s")
+                f"outage set: from {params.outage_start_s:.3f} s for {params.outage_duration_s:g} s"
+            )
         return SetParametersResult(successful=True)
 
     def truth_callback(self, msg: PoseStamped) -> None:
@@ -128,8 +173,9 @@ class CameraStandinNode(Node):
             stamp_s = stamp_to_s(msg.header.stamp)
             frame = self._model.offer(stamp_s, position, orientation)
         except ValueError as error:
-            self.get_logger().warn(f"bad true pose ignored: {error}",
-                                   throttle_duration_sec=_LOG_PERIOD_S)
+            self.get_logger().warn(
+                f"bad true pose ignored: {error}", throttle_duration_sec=_LOG_PERIOD_S
+            )
             return
         self._frame_id = msg.header.frame_id
         self._log_outage(stamp_s)
@@ -165,7 +211,8 @@ class CameraStandinNode(Node):
             self.get_logger().info(
                 f"camera outage {'begins' if in_outage else 'ends'} at {stamp_s:.3f} s "
                 f"({counts.taken} frames taken, {counts.dropped} dropped, "
-                f"{counts.outage} lost to outages)")
+                f"{counts.outage} lost to outages)"
+            )
 
 
 def main(args=None) -> int:

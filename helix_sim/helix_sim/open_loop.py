@@ -25,21 +25,38 @@ import sys
 
 import numpy as np
 
-from helix_control.rotations import matrix_from_x_axis, matrix_to_quat
-from helix_sim.cli import Parser, UsageError, parse_overrides
-from helix_sim.params import MODELS, PARAMETERS, config_from_overrides
+from helix_core.cli import Parser, UsageError, parse_overrides
+from helix_core.kinematics import MODELS
+from helix_core.rotations import matrix_from_x_axis, matrix_to_quat
+from helix_sim.params import PARAMETERS, config_from_overrides
 from helix_sim.plant import Plant
 
-CSV_COLUMNS = ("time_s", "x_m", "y_m", "z_m", "qx", "qy", "qz", "qw",
-               "approach_x", "approach_y", "approach_z", "w1_hz", "w2_hz", "w3_hz")
+CSV_COLUMNS = (
+    "time_s",
+    "x_m",
+    "y_m",
+    "z_m",
+    "qx",
+    "qy",
+    "qz",
+    "qw",
+    "approach_x",
+    "approach_y",
+    "approach_z",
+    "w1_hz",
+    "w2_hz",
+    "w3_hz",
+)
 
 
 def _parameter_table() -> str:
     lines = ["plant parameters (--param NAME=VALUE; vectors as X,Y,Z):"]
     for spec in PARAMETERS:
         unit = f" [{spec.unit}]" if spec.unit else ""
-        lines.append(f"  {spec.name:<27} {spec.type_name:<8} default {spec.default!s:<15}"
-                     f" {spec.description}{unit}")
+        lines.append(
+            f"  {spec.name:<27} {spec.type_name:<8} default {spec.default!s:<15}"
+            f" {spec.description}{unit}"
+        )
     return "\n".join(lines)
 
 
@@ -47,32 +64,59 @@ def _build_parser() -> argparse.ArgumentParser:
     parser = Parser(
         prog="open_loop",
         description="Apply helix rates to the simulated robot from an initial pose and print "
-                    "the final pose (or the trajectory) as JSON or CSV. Units: m, s, rad, Hz.",
+        "the final pose (or the trajectory) as JSON or CSV. Units: m, s, rad, Hz.",
         epilog=_parameter_table(),
         formatter_class=argparse.RawDescriptionHelpFormatter,
     )
     schedule = parser.add_mutually_exclusive_group(required=True)
-    schedule.add_argument("--rates", nargs=3, type=float, metavar=("W1", "W2", "W3"),
-                          help="constant helix rates [Hz] (needs --duration)")
-    schedule.add_argument("--csv-in", metavar="FILE",
-                          help="piecewise-constant schedule: rows time_s,w1,w2,w3")
+    schedule.add_argument(
+        "--rates",
+        nargs=3,
+        type=float,
+        metavar=("W1", "W2", "W3"),
+        help="constant helix rates [Hz] (needs --duration)",
+    )
+    schedule.add_argument(
+        "--csv-in", metavar="FILE", help="piecewise-constant schedule: rows time_s,w1,w2,w3"
+    )
     parser.add_argument("--duration", type=float, metavar="S", help="run time [s]")
-    parser.add_argument("--dt", type=float, default=1e-3, metavar="S",
-                        help="largest step [s] (default 0.001)")
+    parser.add_argument(
+        "--dt", type=float, default=1e-3, metavar="S", help="largest step [s] (default 0.001)"
+    )
     parser.add_argument("--model", choices=MODELS, help="shorthand for --param model=...")
-    parser.add_argument("--param", action="append", default=[], metavar="NAME=VALUE",
-                        help="set a plant parameter (repeatable); names below")
-    parser.add_argument("--initial-position", nargs=3, type=float, default=(0.0, 0.0, 0.0),
-                        metavar=("X", "Y", "Z"), help="initial world position [m] (default 0)")
+    parser.add_argument(
+        "--param",
+        action="append",
+        default=[],
+        metavar="NAME=VALUE",
+        help="set a plant parameter (repeatable); names below",
+    )
+    parser.add_argument(
+        "--initial-position",
+        nargs=3,
+        type=float,
+        default=(0.0, 0.0, 0.0),
+        metavar=("X", "Y", "Z"),
+        help="initial world position [m] (default 0)",
+    )
     orientation = parser.add_mutually_exclusive_group()
-    orientation.add_argument("--initial-approach", nargs=3, type=float, metavar=("X", "Y", "Z"),
-                             help="initial approach vector (body +X), world frame "
-                                  "(default 1 0 0)")
-    orientation.add_argument("--initial-orientation", nargs=4, type=float,
-                             metavar=("X", "Y", "Z", "W"),
-                             help="initial world-from-body quaternion")
-    parser.add_argument("--trajectory", action="store_true",
-                        help="print every step, not only the final pose")
+    orientation.add_argument(
+        "--initial-approach",
+        nargs=3,
+        type=float,
+        metavar=("X", "Y", "Z"),
+        help="initial approach vector (body +X), world frame (default 1 0 0)",
+    )
+    orientation.add_argument(
+        "--initial-orientation",
+        nargs=4,
+        type=float,
+        metavar=("X", "Y", "Z", "W"),
+        help="initial world-from-body quaternion",
+    )
+    parser.add_argument(
+        "--trajectory", action="store_true", help="print every step, not only the final pose"
+    )
     output = parser.add_mutually_exclusive_group()
     output.add_argument("--json", action="store_true", help="JSON output (the default)")
     output.add_argument("--csv", action="store_true", help="CSV output")
@@ -118,8 +162,11 @@ def _segments(args) -> list[tuple[float, float, np.ndarray]]:
     if end_s <= 0.0:
         raise UsageError("the schedule ends at time 0: give --duration")
     bounds = [t for t, _ in schedule[1:]] + [math.inf]
-    return [(start, min(stop, end_s), rates)
-            for (start, rates), stop in zip(schedule, bounds) if start < end_s]
+    return [
+        (start, min(stop, end_s), rates)
+        for (start, rates), stop in zip(schedule, bounds)
+        if start < end_s
+    ]
 
 
 def _initial_orientation(args) -> np.ndarray:
@@ -149,8 +196,9 @@ def simulate(args) -> list[dict[str, object]]:
     if not (math.isfinite(args.dt) and args.dt > 0):
         raise UsageError("--dt must be a finite positive number")
     segments = _segments(args)
-    plant = Plant(config_from_overrides(overrides), args.initial_position,
-                  _initial_orientation(args))
+    plant = Plant(
+        config_from_overrides(overrides), args.initial_position, _initial_orientation(args)
+    )
     records = [_record(plant)]
     for start_s, end_s, rates in segments:
         steps = max(1, math.ceil((end_s - start_s) / args.dt - 1e-9))
@@ -166,9 +214,18 @@ def _format_csv(records) -> str:
     writer = csv.writer(buffer, lineterminator="\n")
     writer.writerow(CSV_COLUMNS)
     for record in records:
-        writer.writerow([repr(float(v)) for v in [record["time_s"], *record["position_m"],
-                                                   *record["orientation_xyzw"],
-                                                   *record["approach"], *record["rates_hz"]]])
+        writer.writerow(
+            [
+                repr(float(v))
+                for v in [
+                    record["time_s"],
+                    *record["position_m"],
+                    *record["orientation_xyzw"],
+                    *record["approach"],
+                    *record["rates_hz"],
+                ]
+            ]
+        )
     return buffer.getvalue()
 
 
@@ -181,8 +238,11 @@ def main(argv=None) -> int:
     except (UsageError, ValueError) as error:
         print(f"open_loop: error: {error}", file=sys.stderr)
         return 2
-    text = (_format_csv(records) if args.csv
-            else json.dumps(records if args.trajectory else records[0], indent=2) + "\n")
+    text = (
+        _format_csv(records)
+        if args.csv
+        else json.dumps(records if args.trajectory else records[0], indent=2) + "\n"
+    )
     try:
         sys.stdout.write(text)
         sys.stdout.flush()

@@ -16,25 +16,11 @@ parameters and the README table; the names are the dataclass field names.
 from __future__ import annotations
 
 import dataclasses
-import math
 from collections.abc import Mapping
 from dataclasses import dataclass, field
 
-MODELS = ("rigid", "euler")
-
-
-def _check_finite(name: str, value, *, minimum: float | None = None,
-                  strictly_positive: bool = False) -> float:
-    if isinstance(value, bool) or not isinstance(value, (int, float)):
-        raise ValueError(f"{name} must be a number, got {value!r}")
-    value = float(value)
-    if not math.isfinite(value):
-        raise ValueError(f"{name} must be finite, got {value!r}")
-    if strictly_positive and value <= 0.0:
-        raise ValueError(f"{name} must be > 0, got {value!r}")
-    if minimum is not None and value < minimum:
-        raise ValueError(f"{name} must be >= {minimum}, got {value!r}")
-    return value
+from helix_core.kinematics import PlantParams
+from helix_core.validation import check_number as _check_finite
 
 
 def _check_vector(name: str, value, *, minimum: float | None = None) -> tuple[float, float, float]:
@@ -45,72 +31,6 @@ def _check_vector(name: str, value, *, minimum: float | None = None) -> tuple[fl
 
 def _set(instance, name: str, value) -> None:
     object.__setattr__(instance, name, value)
-
-
-@dataclass(frozen=True)
-class PlantParams:
-    """The kinematic model of eqs 21-24 and the actuator limit.
-
-    Attributes
-    ----------
-    c1 : float
-        Forward speed per unit rate sum [mm s^-1 Hz^-1]: ``X_dot = C1 (w1 + w2 + w3)``.
-    c2 : float
-        Roll rate per unit rate sum [rad s^-1 Hz^-1]: ``C2 (w1 + w2 + w3)``.
-    c3 : float
-        Pitch rate coefficient [rad s^-1 Hz^-1]: ``C3 (2 w1 - w2 - w3)``.
-    c4 : float
-        Yaw rate coefficient [rad s^-1 Hz^-1]: ``C4 (w2 - w3)`` (corrected sign; see
-        ``printed_yaw_sign``).
-    helix_offset_mm : float
-        Distance ``a`` of each helix axis from the body X axis [mm] (the paper's length unit).
-        The paper gives no value; the default is that of ``helix_sim.rft.PhysicalDesign()``.
-        C1..C4 already contain it: the plant does not use it, the error of eq 27 does.
-    omega_max_hz : float
-        Physical limit of each helix rate [Hz]; commands are clipped to +-omega_max_hz.
-    model : str
-        ``"rigid"`` integrates orientation on SO(3) from the body angular velocity;
-        ``"euler"`` integrates the paper's Euler angles literally (eqs 21-25).
-    printed_yaw_sign : bool
-        If True, use the yaw rate as printed in eq 24, ``C4 (w3 - w2)``, to reproduce the
-        paper's figures; the default False uses ``C4 (w2 - w3)``, which the geometry gives.
-    """
-
-    c1: float = 0.0213
-    c2: float = 0.0227
-    c3: float = 0.0184
-    c4: float = 0.0160
-    helix_offset_mm: float = 0.5
-    omega_max_hz: float = 50.0
-    model: str = "rigid"
-    printed_yaw_sign: bool = False
-
-    def __post_init__(self) -> None:
-        for name in ("c1", "c2", "c3", "c4"):
-            _set(self, name, _check_finite(name, getattr(self, name)))
-        _set(self, "helix_offset_mm",
-             _check_finite("helix_offset_mm", self.helix_offset_mm, strictly_positive=True))
-        _set(self, "omega_max_hz",
-             _check_finite("omega_max_hz", self.omega_max_hz, strictly_positive=True))
-        if self.model not in MODELS:
-            raise ValueError(f"model must be one of {', '.join(MODELS)}, got {self.model!r}")
-        if not isinstance(self.printed_yaw_sign, bool):
-            raise ValueError(f"printed_yaw_sign must be a bool, got {self.printed_yaw_sign!r}")
-
-    @property
-    def c1_m_per_s_per_hz(self) -> float:
-        """C1 in SI [m s^-1 Hz^-1]."""
-        return self.c1 * 1.0e-3
-
-    @property
-    def helix_offset_m(self) -> float:
-        """Helix axis offset ``a`` in SI [m]."""
-        return self.helix_offset_mm * 1.0e-3
-
-    @property
-    def yaw_sign(self) -> float:
-        """+1 for ``C4 (w2 - w3)``, -1 for the printed ``C4 (w3 - w2)``."""
-        return -1.0 if self.printed_yaw_sign else 1.0
 
 
 @dataclass(frozen=True)
@@ -143,12 +63,21 @@ class DisturbanceParams:
 
     def __post_init__(self) -> None:
         _set(self, "flow_mps", _check_vector("flow_mps", self.flow_mps))
-        _set(self, "disturbance_omega_radps",
-             _check_vector("disturbance_omega_radps", self.disturbance_omega_radps))
-        _set(self, "thrust_efficiency",
-             _check_vector("thrust_efficiency", self.thrust_efficiency, minimum=0.0))
-        for name in ("brownian_translation_m2ps", "brownian_rotation_rad2ps",
-                     "actuator_time_constant_s"):
+        _set(
+            self,
+            "disturbance_omega_radps",
+            _check_vector("disturbance_omega_radps", self.disturbance_omega_radps),
+        )
+        _set(
+            self,
+            "thrust_efficiency",
+            _check_vector("thrust_efficiency", self.thrust_efficiency, minimum=0.0),
+        )
+        for name in (
+            "brownian_translation_m2ps",
+            "brownian_rotation_rad2ps",
+            "actuator_time_constant_s",
+        ):
             _set(self, name, _check_finite(name, getattr(self, name), minimum=0.0))
 
 
@@ -186,8 +115,11 @@ class SimConfig:
     seed: int = 0
 
     def __post_init__(self) -> None:
-        for name, kind in (("plant", PlantParams), ("disturbance", DisturbanceParams),
-                           ("sensor", SensorParams)):
+        for name, kind in (
+            ("plant", PlantParams),
+            ("disturbance", DisturbanceParams),
+            ("sensor", SensorParams),
+        ):
             if not isinstance(getattr(self, name), kind):
                 raise ValueError(f"{name} must be a {kind.__name__}")
         if isinstance(self.seed, bool) or not isinstance(self.seed, int) or self.seed < 0:
@@ -212,8 +144,12 @@ class ParamSpec:
 
 
 def _spec(group: str, name: str, type_name: str, unit: str, description: str) -> ParamSpec:
-    defaults = {"plant": PlantParams(), "disturbance": DisturbanceParams(),
-                "sensor": SensorParams(), "sim": SimConfig()}
+    defaults = {
+        "plant": PlantParams(),
+        "disturbance": DisturbanceParams(),
+        "sensor": SensorParams(),
+        "sim": SimConfig(),
+    }
     return ParamSpec(name, type_name, unit, getattr(defaults[group], name), description, group)
 
 
@@ -227,15 +163,27 @@ PARAMETERS: tuple[ParamSpec, ...] = (
     _spec("plant", "model", "str", "", "rigid (SO(3)) or euler (eqs 21-25 literally)"),
     _spec("plant", "printed_yaw_sign", "bool", "", "use eq 24 as printed: C4 (w3 - w2)"),
     _spec("disturbance", "flow_mps", "float[3]", "m/s", "background flow, world frame"),
-    _spec("disturbance", "disturbance_omega_radps", "float[3]", "rad/s",
-          "disturbance angular velocity, body frame"),
+    _spec(
+        "disturbance",
+        "disturbance_omega_radps",
+        "float[3]",
+        "rad/s",
+        "disturbance angular velocity, body frame",
+    ),
     _spec("disturbance", "thrust_efficiency", "float[3]", "", "per-helix efficiency (mismatch)"),
-    _spec("disturbance", "brownian_translation_m2ps", "float", "m^2/s",
-          "translational diffusion D_t"),
-    _spec("disturbance", "brownian_rotation_rad2ps", "float", "rad^2/s",
-          "rotational diffusion D_r"),
-    _spec("disturbance", "actuator_time_constant_s", "float", "s",
-          "first-order lag of the helix rates (0 = none)"),
+    _spec(
+        "disturbance", "brownian_translation_m2ps", "float", "m^2/s", "translational diffusion D_t"
+    ),
+    _spec(
+        "disturbance", "brownian_rotation_rad2ps", "float", "rad^2/s", "rotational diffusion D_r"
+    ),
+    _spec(
+        "disturbance",
+        "actuator_time_constant_s",
+        "float",
+        "s",
+        "first-order lag of the helix rates (0 = none)",
+    ),
     _spec("sensor", "position_noise_m", "float", "m", "pose position noise std, per axis"),
     _spec("sensor", "angle_noise_rad", "float", "rad", "pose angle noise std, per axis"),
     _spec("sensor", "latency_s", "float", "s", "pose measurement latency"),
@@ -269,8 +217,9 @@ def _parse(spec: ParamSpec, value):
     return text
 
 
-def config_from_overrides(overrides: Mapping[str, object],
-                          base: SimConfig | None = None) -> SimConfig:
+def config_from_overrides(
+    overrides: Mapping[str, object], base: SimConfig | None = None
+) -> SimConfig:
     """A :class:`SimConfig` equal to ``base`` (default: all defaults) with ``overrides`` applied.
 
     Parameters
@@ -288,10 +237,13 @@ def config_from_overrides(overrides: Mapping[str, object],
     config = SimConfig() if base is None else base
     unknown = sorted(set(overrides) - set(_SPECS))
     if unknown:
-        raise ValueError(f"unknown parameter(s) {', '.join(unknown)}; known: "
-                         f"{', '.join(_SPECS)}")
-    grouped: dict[str, dict[str, object]] = {"plant": {}, "disturbance": {}, "sensor": {},
-                                             "sim": {}}
+        raise ValueError(f"unknown parameter(s) {', '.join(unknown)}; known: {', '.join(_SPECS)}")
+    grouped: dict[str, dict[str, object]] = {
+        "plant": {},
+        "disturbance": {},
+        "sensor": {},
+        "sim": {},
+    }
     for name, value in overrides.items():
         spec = _SPECS[name]
         grouped[spec.group][name] = _parse(spec, value)
@@ -306,6 +258,10 @@ def config_from_overrides(overrides: Mapping[str, object],
 
 def config_to_flat(config: SimConfig) -> dict[str, object]:
     """Parameter name -> value of ``config``, in :data:`PARAMETERS` order."""
-    groups = {"plant": config.plant, "disturbance": config.disturbance,
-              "sensor": config.sensor, "sim": config}
+    groups = {
+        "plant": config.plant,
+        "disturbance": config.disturbance,
+        "sensor": config.sensor,
+        "sim": config,
+    }
     return {spec.name: getattr(groups[spec.group], spec.name) for spec in PARAMETERS}

@@ -2,7 +2,7 @@
 
 Per step, in order: the commanded helix rates [Hz] are clipped to +-``omega_max_hz``, pass
 through the first-order actuator lag, are scaled by the per-helix thrust efficiency, and give
-the body twist of :func:`helix_sim.kinematics.body_twist`; the disturbance angular velocity
+the body twist of :func:`helix_core.kinematics.body_twist`; the disturbance angular velocity
 (body frame) is added to it; the pose advances exactly under that twist held constant; the
 background flow (world frame) carries the robot; Brownian translation and rotation are added.
 
@@ -23,11 +23,17 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from helix_control.rotations import (euler_zyx_to_matrix, matrix_to_euler_zyx, matrix_to_quat,
-                                     quat_from_rotvec, quat_multiply, quat_normalize,
-                                     quat_to_matrix)
-from helix_control.validation import finite_vector
-from helix_sim.kinematics import body_twist, euler_step, rigid_step
+from helix_core.kinematics import body_twist, euler_step, rigid_step
+from helix_core.rotations import (
+    euler_zyx_to_matrix,
+    matrix_to_euler_zyx,
+    matrix_to_quat,
+    quat_from_rotvec,
+    quat_multiply,
+    quat_normalize,
+    quat_to_matrix,
+)
+from helix_core.validation import finite_vector
 from helix_sim.params import SimConfig
 
 _TIME_TOLERANCE_S = 1e-9
@@ -77,8 +83,12 @@ class Plant:
         Actual helix rates [Hz] after the limit and the actuator lag (before efficiency).
     """
 
-    def __init__(self, config: SimConfig, initial_position_m=(0.0, 0.0, 0.0),
-                 initial_orientation_xyzw=(0.0, 0.0, 0.0, 1.0)) -> None:
+    def __init__(
+        self,
+        config: SimConfig,
+        initial_position_m=(0.0, 0.0, 0.0),
+        initial_orientation_xyzw=(0.0, 0.0, 0.0, 1.0),
+    ) -> None:
         if not isinstance(config, SimConfig):
             raise ValueError(f"config must be a SimConfig, got {type(config).__name__}")
         self._config = config
@@ -93,10 +103,16 @@ class Plant:
 
     def reset(self, position_m=None, orientation_xyzw=None) -> None:
         """Restart at time 0 from a pose (None: the initial one), at rest, reseeded."""
-        position = (self._initial_position if position_m is None
-                    else finite_vector("position_m", position_m))
-        orientation = (self._initial_orientation if orientation_xyzw is None
-                       else quat_normalize(orientation_xyzw))
+        position = (
+            self._initial_position
+            if position_m is None
+            else finite_vector("position_m", position_m)
+        )
+        orientation = (
+            self._initial_orientation
+            if orientation_xyzw is None
+            else quat_normalize(orientation_xyzw)
+        )
         self._time_s = 0.0
         self._time_error_s = 0.0
         self._position = position.copy()
@@ -107,7 +123,8 @@ class Plant:
         self._process_rng = np.random.default_rng(process_seed)
         self._sensor_rng = np.random.default_rng(sensor_seed)
         self._history: deque[tuple[float, np.ndarray, np.ndarray]] = deque(
-            [(0.0, self._position.copy(), self._orientation.copy())])
+            [(0.0, self._position.copy(), self._orientation.copy())]
+        )
 
     @property
     def time_s(self) -> float:
@@ -163,10 +180,12 @@ class Plant:
         omega = omega + disturbance.disturbance_omega_radps
         if plant.model == "rigid":
             self._position, self._orientation = rigid_step(
-                self._position, self._orientation, velocity, omega, dt_s)
+                self._position, self._orientation, velocity, omega, dt_s
+            )
         else:
             self._position, self._euler_rpy = euler_step(
-                self._position, self._euler_rpy, velocity[0], omega, dt_s)
+                self._position, self._euler_rpy, velocity[0], omega, dt_s
+            )
         self._position = self._position + np.multiply(disturbance.flow_mps, dt_s)
         self._diffuse(dt_s)
         if plant.model == "euler":
@@ -189,13 +208,15 @@ class Plant:
             scale = math.sqrt(2.0 * disturbance.brownian_translation_m2ps * dt_s)
             self._position = self._position + scale * self._process_rng.standard_normal(3)
         if disturbance.brownian_rotation_rad2ps > 0.0:
-            kick = (math.sqrt(2.0 * disturbance.brownian_rotation_rad2ps * dt_s)
-                    * self._process_rng.standard_normal(3))
+            kick = math.sqrt(
+                2.0 * disturbance.brownian_rotation_rad2ps * dt_s
+            ) * self._process_rng.standard_normal(3)
             if self._config.plant.model == "euler":
                 self._euler_rpy = self._euler_rpy + kick
             else:
                 self._orientation = quat_normalize(
-                    quat_multiply(self._orientation, quat_from_rotvec(kick)))
+                    quat_multiply(self._orientation, quat_from_rotvec(kick))
+                )
 
     def _record(self) -> None:
         """Keep the true poses the sensor may still report: the newest one at least

@@ -56,7 +56,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from helix_sim.params import PlantParams
+from helix_core.kinematics import HELIX_OFFSETS_BODY, PlantParams
 
 
 @dataclass(frozen=True)
@@ -95,14 +95,22 @@ class PhysicalDesign:
     helix_offset_m: float = 0.5e-3
 
     def __post_init__(self) -> None:
-        for name in ("viscosity_pa_s", "sphere_radius_m", "helix_radius_m", "wavelength_m",
-                     "turns", "filament_thickness_m", "helix_offset_m"):
+        for name in (
+            "viscosity_pa_s",
+            "sphere_radius_m",
+            "helix_radius_m",
+            "wavelength_m",
+            "turns",
+            "filament_thickness_m",
+            "helix_offset_m",
+        ):
             value = getattr(self, name)
             if not (isinstance(value, (int, float)) and math.isfinite(value) and value > 0):
                 raise ValueError(f"{name} must be a finite positive number, got {value!r}")
         if self.filament_thickness_m >= self.wavelength_m:
-            raise ValueError("filament_thickness_m must be smaller than wavelength_m "
-                             "(slender-filament theory)")
+            raise ValueError(
+                "filament_thickness_m must be smaller than wavelength_m (slender-filament theory)"
+            )
 
     @property
     def pitch_angle_rad(self) -> float:
@@ -111,17 +119,9 @@ class PhysicalDesign:
 
 
 def helix_offsets_body_m(helix_offset_m: float) -> np.ndarray:
-    """Helix axis positions ``b_i`` in the body frame [m], one row per helix.
-
-    ``b1 = a (0, 0, 1)``, ``b2 = a (0, -sqrt(3)/2, -1/2)``, ``b3 = a (0, sqrt(3)/2, -1/2)``
-    (read off the paper's eqs 3-4); they sum to zero.
-    """
-    half_root3 = math.sqrt(3.0) / 2.0
-    return helix_offset_m * np.array([
-        [0.0, 0.0, 1.0],
-        [0.0, -half_root3, -0.5],
-        [0.0, half_root3, -0.5],
-    ])
+    """Helix axis positions ``b_i = a HELIX_OFFSETS_BODY[i]`` in the body frame [m], one row
+    per helix (read off the paper's eqs 3-4); they sum to zero."""
+    return helix_offset_m * HELIX_OFFSETS_BODY
 
 
 def drag_coefficients(design: PhysicalDesign) -> tuple[float, float]:
@@ -175,8 +175,14 @@ def net_wrench(design: PhysicalDesign, twist, rates_hz) -> np.ndarray:
     rates = np.asarray(rates_hz, dtype=float)
     mu, rho = design.viscosity_pa_s, design.sphere_radius_m
     a_axial, b_coupling, d_rotation = helix_resistance(design)
-    rotlet = (design.turns * math.pi * design.wavelength_m * mu
-              * design.filament_thickness_m**2 * math.cos(design.pitch_angle_rad))
+    rotlet = (
+        design.turns
+        * math.pi
+        * design.wavelength_m
+        * mu
+        * design.filament_thickness_m**2
+        * math.cos(design.pitch_angle_rad)
+    )
     sphere_rotation = 8.0 * math.pi * mu * rho**3
 
     force_x = -6.0 * math.pi * mu * rho * x_dot

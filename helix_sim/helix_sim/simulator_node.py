@@ -11,8 +11,8 @@ Topics (relative; the node runs in ``/helix`` unless remapped with ``-r __ns:=/o
 - publishes ``pose_truth`` (same type, stamp = now) when the sensor has noise or latency.
 - publishes ``/clock`` (rosgraph_msgs/Clock) when ``publish_clock``: sim time, which
   ``use_sim_time:=true`` nodes follow; once before every pose (so no node sees a pose from its
-  future) and otherwise at most every 10 ms of wall time. Sim time starts at 0 and never goes back (a reset
-  restarts the plant, not the clock).
+  future) and otherwise at most every 10 ms of wall time. Sim time starts at 0 and never goes
+  back (a reset restarts the plant, not the clock).
 - service ``reset`` (helix_msgs/srv/ResetPose): to the initial pose or a given one.
 
 Timing: a steady-clock (wall) timer at ``tick_rate_hz`` catches the plant up to
@@ -39,18 +39,22 @@ import time
 
 import numpy as np
 from geometry_msgs.msg import PoseStamped
-from helix_msgs.srv import ResetPose
 from rcl_interfaces.msg import SetParametersResult
 from rclpy.clock import Clock, ClockType
 from rclpy.node import Node
 from rosgraph_msgs.msg import Clock as ClockMsg
 from std_msgs.msg import Float64MultiArray
 
-from helix_control.conversions import (NodeParameter, parameter_default, parameter_descriptor,
-                                       parameter_value, pose_from_msg, pose_to_msg,
-                                       rates_from_msg, s_to_stamp)
-from helix_control.node_main import run_node
-from helix_control.qos import CLOCK_QOS, POSE_QOS, RATES_QOS
+from helix_msgs.srv import ResetPose
+from helix_ros.messages import pose_from_msg, pose_to_msg, rates_from_msg, s_to_stamp
+from helix_ros.node_main import run_node
+from helix_ros.parameters import (
+    NodeParameter,
+    parameter_default,
+    parameter_descriptor,
+    parameter_value,
+)
+from helix_ros.qos import CLOCK_QOS, POSE_QOS, RATES_QOS
 from helix_sim.params import PARAMETERS, SimConfig, config_from_overrides
 from helix_sim.plant import Plant
 
@@ -58,30 +62,70 @@ from helix_sim.plant import Plant
 NODE_PARAMETERS: tuple[NodeParameter, ...] = (
     NodeParameter("world_frame", "str", "", "world", "frame_id of pose and pose_truth"),
     NodeParameter("pose_rate_hz", "float", "Hz", 100.0, "pose publication rate, sim time"),
-    NodeParameter("integration_rate_hz", "float", "Hz", 1000.0,
-                  "plant integration rate, sim time (step = 1 / this)"),
-    NodeParameter("real_time_factor", "float", "", 1.0,
-                  "sim seconds per wall second (> 1: faster than real time)"),
-    NodeParameter("tick_rate_hz", "float", "Hz", 250.0,
-                  "wall-clock rate of the stepping timer (each tick catches up); rates are "
-                  "applied at the next tick"),
-    NodeParameter("rates_timeout_s", "float", "s", 0.5,
-                  "sim time without flagella_rates after which the helices stop (0 = never)"),
+    NodeParameter(
+        "integration_rate_hz",
+        "float",
+        "Hz",
+        1000.0,
+        "plant integration rate, sim time (step = 1 / this)",
+    ),
+    NodeParameter(
+        "real_time_factor",
+        "float",
+        "",
+        1.0,
+        "sim seconds per wall second (> 1: faster than real time)",
+    ),
+    NodeParameter(
+        "tick_rate_hz",
+        "float",
+        "Hz",
+        250.0,
+        "wall-clock rate of the stepping timer (each tick catches up); rates are "
+        "applied at the next tick",
+    ),
+    NodeParameter(
+        "rates_timeout_s",
+        "float",
+        "s",
+        0.5,
+        "sim time without flagella_rates after which the helices stop (0 = never)",
+    ),
     NodeParameter("publish_clock", "bool", "", True, "publish sim time on /clock"),
-    NodeParameter("lockstep", "bool", "", False,
-                  "after each pose, hold sim time until flagella_rates answers (no transport "
-                  "delay in sim time; real_time_factor becomes an upper bound)"),
-    NodeParameter("lockstep_timeout_s", "float", "s", 0.1,
-                  "lockstep: wall time to wait for the answer before going on without it"),
-    NodeParameter("initial_position_m", "float[3]", "m", (0.0, 0.0, 0.0),
-                  "start pose position, world frame (also the reset default)"),
-    NodeParameter("initial_orientation_xyzw", "float[4]", "", (0.0, 0.0, 0.0, 1.0),
-                  "start orientation, world-from-body quaternion x, y, z, w"),
+    NodeParameter(
+        "lockstep",
+        "bool",
+        "",
+        False,
+        "after each pose, hold sim time until flagella_rates answers (no transport "
+        "delay in sim time; real_time_factor becomes an upper bound)",
+    ),
+    NodeParameter(
+        "lockstep_timeout_s",
+        "float",
+        "s",
+        0.1,
+        "lockstep: wall time to wait for the answer before going on without it",
+    ),
+    NodeParameter(
+        "initial_position_m",
+        "float[3]",
+        "m",
+        (0.0, 0.0, 0.0),
+        "start pose position, world frame (also the reset default)",
+    ),
+    NodeParameter(
+        "initial_orientation_xyzw",
+        "float[4]",
+        "",
+        (0.0, 0.0, 0.0, 1.0),
+        "start orientation, world-from-body quaternion x, y, z, w",
+    ),
 )
 
 _MAX_BACKLOG_WALL_S = 0.1
 _CLOCK_PERIOD_WALL_S = 0.01  # /clock between poses: at most this often (each costs every
-                             # use_sim_time node a callback)
+# use_sim_time node a callback)
 _TIME_EPS_S = 1e-9
 _LOG_PERIOD_S = 1.0
 
@@ -90,8 +134,13 @@ def _check_node_parameters(values: dict) -> None:
     """Raise ``ValueError`` with a reason if the node's own parameters are invalid."""
     if not values["world_frame"].strip():
         raise ValueError("world_frame must not be empty")
-    for name in ("pose_rate_hz", "integration_rate_hz", "real_time_factor", "tick_rate_hz",
-                 "lockstep_timeout_s"):
+    for name in (
+        "pose_rate_hz",
+        "integration_rate_hz",
+        "real_time_factor",
+        "tick_rate_hz",
+        "lockstep_timeout_s",
+    ):
         if values[name] <= 0.0:
             raise ValueError(f"{name} must be > 0, got {values[name]!r}")
     if values["rates_timeout_s"] < 0.0:
@@ -110,16 +159,18 @@ class SimulatorNode(Node):
         super().__init__("simulator", **kwargs)
         self._specs = {spec.name: spec for spec in PARAMETERS + NODE_PARAMETERS}
         for spec in self._specs.values():
-            self.declare_parameter(spec.name, parameter_default(spec),
-                                   parameter_descriptor(spec))
-        values = {name: parameter_value(spec, self.get_parameter(name).value)
-                  for name, spec in self._specs.items()}
+            self.declare_parameter(spec.name, parameter_default(spec), parameter_descriptor(spec))
+        values = {
+            name: parameter_value(spec, self.get_parameter(name).value)
+            for name, spec in self._specs.items()
+        }
         config = self._validate(values)  # raises ValueError: a bad params file stops start-up
         self._values = values
         self._config = config
-        self._plant = Plant(config, values["initial_position_m"],
-                            values["initial_orientation_xyzw"])
-        self._time_offset_s = 0.0          # sim time = offset + plant time
+        self._plant = Plant(
+            config, values["initial_position_m"], values["initial_orientation_xyzw"]
+        )
+        self._time_offset_s = 0.0  # sim time = offset + plant time
         self._next_pose_s = 0.0
         self._last_pose_stamp_s = -math.inf
         self._last_clock_s = -math.inf
@@ -134,7 +185,8 @@ class SimulatorNode(Node):
         self._truth_pub = self.create_publisher(PoseStamped, "pose_truth", POSE_QOS)
         self._clock_pub = self.create_publisher(ClockMsg, "/clock", CLOCK_QOS)
         self._rates_sub = self.create_subscription(
-            Float64MultiArray, "flagella_rates", self.rates_callback, RATES_QOS)
+            Float64MultiArray, "flagella_rates", self.rates_callback, RATES_QOS
+        )
         self._reset_srv = self.create_service(ResetPose, "reset", self.reset_callback)
         self._steady_clock = Clock(clock_type=ClockType.STEADY_TIME)
         self._timer = None
@@ -143,7 +195,8 @@ class SimulatorNode(Node):
         self._publish_clock()
         self.get_logger().info(
             f"simulating at {values['real_time_factor']:g}x real time, pose at "
-            f"{values['pose_rate_hz']:g} Hz in frame '{values['world_frame']}'")
+            f"{values['pose_rate_hz']:g} Hz in frame '{values['world_frame']}'"
+        )
 
     # -- parameters ------------------------------------------------------------------------
 
@@ -162,16 +215,19 @@ class SimulatorNode(Node):
                 values[parameter.name] = parameter_value(spec, parameter.value)
             config = self._validate(values)
         except ValueError as error:
-            self.get_logger().warn(f"parameter change refused: {error}",
-                                   throttle_duration_sec=_LOG_PERIOD_S)
+            self.get_logger().warn(
+                f"parameter change refused: {error}", throttle_duration_sec=_LOG_PERIOD_S
+            )
             return SetParametersResult(successful=False, reason=str(error))
         old = self._values
         self._values = values
         if config != self._config:
             self._config = config
             self._restart_plant(self._plant.position_m, self._plant.orientation_xyzw)
-        if any(old[name] != values[name]
-               for name in ("real_time_factor", "tick_rate_hz", "pose_rate_hz")):
+        if any(
+            old[name] != values[name]
+            for name in ("real_time_factor", "tick_rate_hz", "pose_rate_hz")
+        ):
             self._anchor()
             self._next_pose_s = self.sim_time_s
             self._start_timer()
@@ -196,13 +252,17 @@ class SimulatorNode(Node):
     def _start_timer(self) -> None:
         if self._timer is not None:
             self.destroy_timer(self._timer)
-        self._timer = self.create_timer(1.0 / self._values["tick_rate_hz"], self.tick_callback,
-                                        clock=self._steady_clock)
+        self._timer = self.create_timer(
+            1.0 / self._values["tick_rate_hz"], self.tick_callback, clock=self._steady_clock
+        )
 
     def _restart_plant(self, position_m, orientation_xyzw) -> None:
         offset = self.sim_time_s
-        self._plant = Plant(self._config, self._values["initial_position_m"],
-                            self._values["initial_orientation_xyzw"])
+        self._plant = Plant(
+            self._config,
+            self._values["initial_position_m"],
+            self._values["initial_orientation_xyzw"],
+        )
         self._plant.reset(position_m, orientation_xyzw)
         self._time_offset_s = offset
         self._anchor()
@@ -214,8 +274,10 @@ class SimulatorNode(Node):
             rates = rates_from_msg(msg)
         except ValueError as error:
             self._rates_hz = np.zeros(3)
-            self.get_logger().warn(f"bad flagella_rates ({error}): helices stopped",
-                                   throttle_duration_sec=_LOG_PERIOD_S)
+            self.get_logger().warn(
+                f"bad flagella_rates ({error}): helices stopped",
+                throttle_duration_sec=_LOG_PERIOD_S,
+            )
             return
         self._rates_hz = rates
         self._rates_time_s = self.sim_time_s
@@ -229,8 +291,10 @@ class SimulatorNode(Node):
     def reset_callback(self, request, response):
         try:
             if request.use_initial_pose:
-                position, orientation = (self._values["initial_position_m"],
-                                         self._values["initial_orientation_xyzw"])
+                position, orientation = (
+                    self._values["initial_position_m"],
+                    self._values["initial_orientation_xyzw"],
+                )
             else:
                 position, orientation = pose_from_msg(request.pose)
             self._restart_plant(position, orientation)
@@ -242,8 +306,10 @@ class SimulatorNode(Node):
         self._rates_hz = np.zeros(3)
         self._rates_time_s = None
         response.success = True
-        response.message = (f"reset to position {np.round(self._plant.position_m, 9).tolist()} m "
-                            f"at sim time {self.sim_time_s:.6f} s")
+        response.message = (
+            f"reset to position {np.round(self._plant.position_m, 9).tolist()} m "
+            f"at sim time {self.sim_time_s:.6f} s"
+        )
         self.get_logger().info(response.message)
         return response
 
@@ -255,20 +321,23 @@ class SimulatorNode(Node):
                 return
             self.get_logger().warn(
                 f"lockstep: no flagella_rates {waited_s:.3f} s after the pose; going on",
-                throttle_duration_sec=5.0)
+                throttle_duration_sec=5.0,
+            )
             self._awaiting_since = None
         rtf = values["real_time_factor"]
         if self._anchor_wall_s is None:
             self._anchor_wall_s = time.monotonic()
             self._anchor_sim_s = self.sim_time_s
-        behind_wall_s = time.monotonic() - self._anchor_wall_s \
-            - (self.sim_time_s - self._anchor_sim_s) / rtf
+        behind_wall_s = (
+            time.monotonic() - self._anchor_wall_s - (self.sim_time_s - self._anchor_sim_s) / rtf
+        )
         if behind_wall_s > _MAX_BACKLOG_WALL_S:
             if not values["lockstep"]:  # in lockstep, waiting for the controller is the point
                 self.get_logger().warn(
                     f"simulator {behind_wall_s:.3f} s behind real_time_factor {rtf:g}: "
                     "dropping the backlog (the machine is too slow for this factor)",
-                    throttle_duration_sec=5.0)
+                    throttle_duration_sec=5.0,
+                )
             self._anchor_wall_s = time.monotonic() - _MAX_BACKLOG_WALL_S
             self._anchor_sim_s = self.sim_time_s
         target_s = self._anchor_sim_s + (time.monotonic() - self._anchor_wall_s) * rtf
@@ -304,8 +373,9 @@ class SimulatorNode(Node):
         if timeout > 0.0 and self.sim_time_s - self._rates_time_s > timeout:
             if not self._rates_stale:
                 self._rates_stale = True
-                self.get_logger().warn(f"no flagella_rates for {timeout:g} s of sim time: "
-                                       "helices stopped")
+                self.get_logger().warn(
+                    f"no flagella_rates for {timeout:g} s of sim time: helices stopped"
+                )
             return np.zeros(3)
         return self._rates_hz
 
@@ -330,8 +400,7 @@ class SimulatorNode(Node):
         self._pose_pub.publish(msg)
         self._last_pose_stamp_s = stamp_s
         sensor = self._config.sensor
-        if sensor.position_noise_m > 0.0 or sensor.angle_noise_rad > 0.0 \
-                or sensor.latency_s > 0.0:
+        if sensor.position_noise_m > 0.0 or sensor.angle_noise_rad > 0.0 or sensor.latency_s > 0.0:
             truth = PoseStamped()
             truth.header.frame_id = frame
             truth.header.stamp = s_to_stamp(self.sim_time_s)

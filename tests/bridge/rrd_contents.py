@@ -25,8 +25,9 @@ class Recording:
 
     def series(self, entity: str, component: str):
         """``(times_ns, values)`` of one component, sorted by time."""
-        pairs = sorted((t, comps[component]) for t, comps in self.rows[entity]
-                       if component in comps)
+        pairs = sorted(
+            (t, comps[component]) for t, comps in self.rows[entity] if component in comps
+        )
         return [t for t, _ in pairs], [v for _, v in pairs]
 
 
@@ -40,20 +41,24 @@ def read_recording(path) -> Recording:
         reader = rr.chunk.RrdReader(path)
     recordings = reader.recordings()
     assert len(recordings) == 1, f"expected one recording in {path}, got {recordings}"
-    out = Recording(application_id=recordings[0].application_id,
-                    blueprints=len(reader.blueprints()))
+    out = Recording(
+        application_id=recordings[0].application_id, blueprints=len(reader.blueprints())
+    )
     try:
         reader.store(store=recordings[0])  # needs the footer/manifest: a complete file
         out.has_footer = True
-    except Exception:  # noqa: BLE001 - any failure means "not complete"
+    except Exception:
         out.has_footer = False
     for chunk in reader.stream(store=recordings[0]):
         batch = chunk.to_record_batch()
         entity = chunk.entity_path.lstrip("/")
         names = batch.schema.names
-        components = [n for n in names
-                      if batch.schema.field(n).metadata
-                      and batch.schema.field(n).metadata.get(b"rerun:kind") == b"data"]
+        components = [
+            n
+            for n in names
+            if batch.schema.field(n).metadata
+            and batch.schema.field(n).metadata.get(b"rerun:kind") == b"data"
+        ]
         data = {n: batch.column(n).to_pylist() for n in components}
         if chunk.is_static:
             for n in components:
@@ -65,8 +70,9 @@ def read_recording(path) -> Recording:
         out.timeline_type = str(column.type)
         times = column.cast(pa.int64()).to_pylist()
         for row, t in enumerate(times):
-            out.rows[entity].append((t, {n: data[n][row] for n in components
-                                         if data[n][row] is not None}))
+            out.rows[entity].append(
+                (t, {n: data[n][row] for n in components if data[n][row] is not None})
+            )
     for entity in out.rows:
         out.rows[entity].sort(key=lambda item: item[0])
     return out

@@ -11,8 +11,8 @@ import math
 import numpy as np
 import pytest
 from numpy.testing import assert_allclose
-
 from rrd_contents import read_recording
+
 from support.ros import spin_until
 
 pytestmark = pytest.mark.ros
@@ -30,8 +30,12 @@ def _pose_msg(stamp_ns, position, quat):
     msg.header.frame_id = "world"
     msg.header.stamp = Time(sec=stamp_ns // 10**9, nanosec=stamp_ns % 10**9)
     msg.pose.position.x, msg.pose.position.y, msg.pose.position.z = (float(v) for v in position)
-    (msg.pose.orientation.x, msg.pose.orientation.y, msg.pose.orientation.z,
-     msg.pose.orientation.w) = (float(v) for v in quat)
+    (
+        msg.pose.orientation.x,
+        msg.pose.orientation.y,
+        msg.pose.orientation.z,
+        msg.pose.orientation.w,
+    ) = (float(v) for v in quat)
     return msg
 
 
@@ -40,7 +44,7 @@ def _make_graph(ros_context, parameters):
     from rclpy.node import Node
     from rclpy.parameter import Parameter
 
-    from helix_control.rerun_bridge_node import RerunBridge
+    from helix_rerun.rerun_bridge_node import RerunBridge
 
     overrides = [Parameter(name, value=value) for name, value in parameters.items()]
     bridge = RerunBridge(context=ros_context, namespace="/helix", parameter_overrides=overrides)
@@ -53,29 +57,43 @@ def _make_graph(ros_context, parameters):
 
 def test_bridge_records_published_messages_at_their_stamps(ros_context, tmp_path):
     from builtin_interfaces.msg import Time
-    from helix_msgs.msg import ControllerState, Goal
     from rosgraph_msgs.msg import Clock
     from std_msgs.msg import Float64MultiArray
 
-    from helix_control.conversions import rates_to_msg
-    from helix_control.qos import CLOCK_QOS, GOAL_QOS, POSE_QOS, RATES_QOS, STATE_QOS
+    from helix_msgs.msg import ControllerState, Goal
+    from helix_ros.messages import rates_to_msg
+    from helix_ros.qos import CLOCK_QOS, GOAL_QOS, POSE_QOS, RATES_QOS, STATE_QOS
 
     path = tmp_path / "bridge.rrd"
-    bridge, node, executor = _make_graph(ros_context, {
-        "sink": "save", "recording_path": str(path), "use_sim_time": True,
-        "trail_min_step_m": 0.0})
+    bridge, node, executor = _make_graph(
+        ros_context,
+        {
+            "sink": "save",
+            "recording_path": str(path),
+            "use_sim_time": True,
+            "trail_min_step_m": 0.0,
+        },
+    )
     try:
         clock_pub = node.create_publisher(Clock, "/clock", CLOCK_QOS)
-        pose_pub = node.create_publisher(type(_pose_msg(0, [0] * 3, [0, 0, 0, 1])), "pose",
-                                         POSE_QOS)
-        truth_pub = node.create_publisher(type(_pose_msg(0, [0] * 3, [0, 0, 0, 1])),
-                                          "pose_truth", POSE_QOS)
+        pose_pub = node.create_publisher(
+            type(_pose_msg(0, [0] * 3, [0, 0, 0, 1])), "pose", POSE_QOS
+        )
+        truth_pub = node.create_publisher(
+            type(_pose_msg(0, [0] * 3, [0, 0, 0, 1])), "pose_truth", POSE_QOS
+        )
         rates_pub = node.create_publisher(Float64MultiArray, "flagella_rates", RATES_QOS)
         state_pub = node.create_publisher(ControllerState, "controller_state", STATE_QOS)
         goal_pub = node.create_publisher(Goal, "goal", GOAL_QOS)
         pubs = (pose_pub, truth_pub, rates_pub, state_pub, goal_pub)
-        assert spin_until(executor, lambda: all(p.get_subscription_count() >= 1 for p in pubs)
-                          and clock_pub.get_subscription_count() >= 1, 20.0)
+        assert spin_until(
+            executor,
+            lambda: (
+                all(p.get_subscription_count() >= 1 for p in pubs)
+                and clock_pub.get_subscription_count() >= 1
+            ),
+            20.0,
+        )
 
         goal = Goal()
         goal.header.frame_id = "world"
@@ -89,8 +107,9 @@ def test_bridge_records_published_messages_at_their_stamps(ros_context, tmp_path
         for k, stage in enumerate(STAGES):
             stamp = T0_NS + 10_000_000 * k + 7 * k
             clock_pub.publish(Clock(clock=Time(sec=stamp // 10**9, nanosec=stamp % 10**9)))
-            assert spin_until(executor,
-                              lambda: bridge.get_clock().now().nanoseconds == stamp, 10.0)
+            assert spin_until(
+                executor, lambda stamp=stamp: bridge.get_clock().now().nanoseconds == stamp, 10.0
+            )
             angle = 0.05 * k
             position = np.array([-3e-4 * k, -4.5e-4 * k, 6e-4 * k])
             quat = np.array([0.0, 0.0, math.sin(angle / 2), math.cos(angle / 2)])
@@ -106,9 +125,14 @@ def test_bridge_records_published_messages_at_their_stamps(ros_context, tmp_path
             state.kp, state.ki = 24.0 - k * 0.1, 0.01 * k
             state_pub.publish(state)
             done = k + 1
-            assert spin_until(executor, lambda: all(
-                bridge.logged[t] == done for t in ("pose", "pose_truth", "flagella_rates",
-                                                   "controller_state")), 10.0)
+            assert spin_until(
+                executor,
+                lambda done=done: all(
+                    bridge.logged[t] == done
+                    for t in ("pose", "pose_truth", "flagella_rates", "controller_state")
+                ),
+                10.0,
+            )
             stamps.append(stamp)
             positions.append(position)
             quats.append(quat)
@@ -132,10 +156,10 @@ def test_bridge_records_published_messages_at_their_stamps(ros_context, tmp_path
     rec = read_recording(path)
     assert rec.has_footer, "the recording must be complete (footer written on close)"
     assert rec.blueprints == 2  # the default, and the one framing the first goal
-    assert rec.timeline_type == "duration[ns]"   # use_sim_time -> duration timeline
+    assert rec.timeline_type == "duration[ns]"  # use_sim_time -> duration timeline
 
     times, translations = rec.series("world/robot", "Transform3D:translation")
-    assert times == stamps                       # the message stamps, to the nanosecond
+    assert times == stamps  # the message stamps, to the nanosecond
     assert_allclose(np.array(translations).reshape(-1, 3), positions, rtol=1e-6, atol=1e-9)
     _, logged_quats = rec.series("world/robot", "Transform3D:quaternion")
     assert_allclose(np.array(logged_quats).reshape(-1, 4), quats, atol=1e-7)
@@ -145,9 +169,12 @@ def test_bridge_records_published_messages_at_their_stamps(ros_context, tmp_path
     assert_allclose(np.array(truth_translations).reshape(-1, 3), truths, rtol=1e-6, atol=1e-9)
 
     assert rec.static["plots/rates"]["SeriesLines:names"] == [
-        "helix 1 [Hz]", "helix 2 [Hz]", "helix 3 [Hz]"]
+        "helix 1 [Hz]",
+        "helix 2 [Hz]",
+        "helix 3 [Hz]",
+    ]
     times, logged_rates = rec.series("plots/rates", "Scalars:scalars")
-    assert times == stamps                       # node clock = the /clock just published
+    assert times == stamps  # node clock = the /clock just published
     assert_allclose(logged_rates, rates)
 
     times, heading = rec.series("plots/heading_error_deg", "Scalars:scalars")

@@ -20,14 +20,14 @@ from pathlib import Path
 import numpy as np
 import pytest
 from numpy.testing import assert_allclose
-
 from rrd_contents import read_recording
+
 from support.ros import spin_until
 
 pytestmark = pytest.mark.ros
 
 ROOT = Path(__file__).resolve().parents[2]
-INSTALLED_BRIDGE = ROOT / "ros2_ws/install/helix_control/lib/helix_control/rerun_bridge"
+INSTALLED_BRIDGE = ROOT / "ros2_ws/install/helix_rerun/lib/helix_rerun/rerun_bridge"
 
 
 def _rerun_cli() -> Path:
@@ -59,9 +59,14 @@ class _Child:
 
     def __init__(self, argv, env=None):
         self.lines: list[str] = []
-        self.process = subprocess.Popen(argv, env=env, stdout=subprocess.PIPE,
-                                        stderr=subprocess.STDOUT, text=True,
-                                        start_new_session=True)
+        self.process = subprocess.Popen(
+            argv,
+            env=env,
+            stdout=subprocess.PIPE,
+            stderr=subprocess.STDOUT,
+            text=True,
+            start_new_session=True,
+        )
         self._thread = threading.Thread(target=self._read, daemon=True)
         self._thread.start()
 
@@ -117,11 +122,11 @@ def _goal_msg():
 
 def _publisher(ros_context):
     from geometry_msgs.msg import PoseStamped
-    from helix_msgs.msg import Goal
     from rclpy.executors import SingleThreadedExecutor
     from rclpy.node import Node
 
-    from helix_control.qos import GOAL_QOS, POSE_QOS
+    from helix_msgs.msg import Goal
+    from helix_ros.qos import GOAL_QOS, POSE_QOS
 
     node = Node("sink_test_publisher", context=ros_context, namespace="/helix")
     executor = SingleThreadedExecutor(context=ros_context)
@@ -133,19 +138,37 @@ def _publisher(ros_context):
 
 @pytest.mark.graph
 @pytest.mark.parametrize("sig", [signal.SIGINT, signal.SIGTERM], ids=["SIGINT", "SIGTERM"])
-def test_bridge_process_leaves_a_complete_recording_when_signalled(ros_context, ros_env,
-                                                                     tmp_path, sig):
+def test_bridge_process_leaves_a_complete_recording_when_signalled(
+    ros_context, ros_env, tmp_path, sig
+):
     if not INSTALLED_BRIDGE.exists():
         pytest.fail(f"{INSTALLED_BRIDGE} is missing: build the workspace (make test does)")
     path = tmp_path / "signalled.rrd"
     node, executor, pose_pub, goal_pub = _publisher(ros_context)
-    child = _Child([str(INSTALLED_BRIDGE), "--ros-args", "-r", "__ns:=/helix",
-                    "-p", "sink:=save", "-p", f"recording_path:={path}",
-                    "-p", "time_kind:=duration"], ros_env)
+    child = _Child(
+        [
+            str(INSTALLED_BRIDGE),
+            "--ros-args",
+            "-r",
+            "__ns:=/helix",
+            "-p",
+            "sink:=save",
+            "-p",
+            f"recording_path:={path}",
+            "-p",
+            "time_kind:=duration",
+        ],
+        ros_env,
+    )
     published = {}
     try:
-        assert spin_until(executor, lambda: pose_pub.get_subscription_count() >= 1
-                          and goal_pub.get_subscription_count() >= 1, 30.0), child.lines
+        assert spin_until(
+            executor,
+            lambda: (
+                pose_pub.get_subscription_count() >= 1 and goal_pub.get_subscription_count() >= 1
+            ),
+            30.0,
+        ), child.lines
         goal_pub.publish(_goal_msg())
         deadline = time.monotonic() + 30.0
         k = 0
@@ -178,10 +201,13 @@ def test_bridge_process_leaves_a_complete_recording_when_signalled(ros_context, 
 def _bridge_in_process(ros_context, parameters):
     from rclpy.parameter import Parameter
 
-    from helix_control.rerun_bridge_node import RerunBridge
+    from helix_rerun.rerun_bridge_node import RerunBridge
 
-    return RerunBridge(context=ros_context, namespace="/helix", parameter_overrides=[
-        Parameter(name, value=value) for name, value in parameters.items()])
+    return RerunBridge(
+        context=ros_context,
+        namespace="/helix",
+        parameter_overrides=[Parameter(name, value=value) for name, value in parameters.items()],
+    )
 
 
 def _publish_poses(ros_context, bridge):
@@ -194,7 +220,7 @@ def _publish_poses(ros_context, bridge):
         for k in range(POSES):
             stamp, position, msg = _pose(k)
             pose_pub.publish(msg)
-            assert spin_until(executor, lambda: bridge.logged["pose"] == k + 1, 10.0)
+            assert spin_until(executor, lambda k=k: bridge.logged["pose"] == k + 1, 10.0)
             stamps.append(stamp)
             positions.append(position)
         bridge.flush()
@@ -214,7 +240,7 @@ def _wait_for_rows(path, entity, count, receiver=None, timeout_s=30.0):
         if path.exists():
             try:
                 rec = read_recording(path)
-            except Exception:  # noqa: BLE001 - a half-written message: read again
+            except Exception:
                 rec = None
             if rec is not None and len(rec.rows[entity]) >= count:
                 return rec
@@ -228,30 +254,37 @@ def _check_poses(rec, stamps, positions):
     assert_allclose(np.array(translations).reshape(-1, 3), positions, rtol=1e-6, atol=1e-9)
     assert rec.blueprints >= 1
     assert rec.static["plots/rates"]["SeriesLines:names"] == [
-        "helix 1 [Hz]", "helix 2 [Hz]", "helix 3 [Hz]"]
+        "helix 1 [Hz]",
+        "helix 2 [Hz]",
+        "helix 3 [Hz]",
+    ]
 
 
 def test_connect_sink_streams_to_a_running_viewer(ros_context, tmp_path):
     port = _free_port()
     received = tmp_path / "received.rrd"
-    receiver = _Child([str(RERUN_CLI), "--bind", "127.0.0.1", "--port", str(port),
-                       "--save", str(received)])
+    receiver = _Child(
+        [str(RERUN_CLI), "--bind", "127.0.0.1", "--port", str(port), "--save", str(received)]
+    )
     try:
         deadline = time.monotonic() + 30.0
         while not receiver.saw("Listening for gRPC"):
-            assert time.monotonic() < deadline and receiver.process.poll() is None, \
-                receiver.lines
+            assert time.monotonic() < deadline and receiver.process.poll() is None, receiver.lines
             time.sleep(0.05)
-        bridge = _bridge_in_process(ros_context, {
-            "sink": "connect", "connect_url": f"rerun+http://127.0.0.1:{port}/proxy",
-            "time_kind": "duration"})
+        bridge = _bridge_in_process(
+            ros_context,
+            {
+                "sink": "connect",
+                "connect_url": f"rerun+http://127.0.0.1:{port}/proxy",
+                "time_kind": "duration",
+            },
+        )
         try:
             assert bridge.sink_info == {"grpc": f"rerun+http://127.0.0.1:{port}/proxy"}
             stamps, positions = _publish_poses(ros_context, bridge)
         finally:
             bridge.destroy_node()
-        _check_poses(_wait_for_rows(received, "world/robot", POSES, receiver), stamps,
-                     positions)
+        _check_poses(_wait_for_rows(received, "world/robot", POSES, receiver), stamps, positions)
     finally:
         receiver.stop(signal.SIGTERM)
 
@@ -261,9 +294,16 @@ def test_serve_sink_hosts_the_web_viewer_and_the_data(ros_context, tmp_path):
     copy = tmp_path / "copy.rrd"
     pulled = tmp_path / "pulled.rrd"
     url = f"rerun+http://127.0.0.1:{grpc_port}/proxy"
-    bridge = _bridge_in_process(ros_context, {
-        "sink": "serve", "web_port": web_port, "grpc_port": grpc_port,
-        "recording_path": str(copy), "time_kind": "duration"})
+    bridge = _bridge_in_process(
+        ros_context,
+        {
+            "sink": "serve",
+            "web_port": web_port,
+            "grpc_port": grpc_port,
+            "recording_path": str(copy),
+            "time_kind": "duration",
+        },
+    )
     puller = None
     try:
         assert bridge.sink_info["grpc"] == url and bridge.sink_info["file"] == str(copy)
@@ -272,8 +312,18 @@ def test_serve_sink_hosts_the_web_viewer_and_the_data(ros_context, tmp_path):
             assert b"web viewer" in page.read().lower()
         stamps, positions = _publish_poses(ros_context, bridge)
         # the server buffers everything for late viewers: a late client gets it all
-        puller = _Child([str(RERUN_CLI), "--bind", "127.0.0.1", "--port", str(client_port),
-                         "--save", str(pulled), url])
+        puller = _Child(
+            [
+                str(RERUN_CLI),
+                "--bind",
+                "127.0.0.1",
+                "--port",
+                str(client_port),
+                "--save",
+                str(pulled),
+                url,
+            ]
+        )
         _check_poses(_wait_for_rows(pulled, "world/robot", POSES, puller), stamps, positions)
         bridge.close()
         rec = read_recording(copy)
@@ -292,15 +342,18 @@ def test_spawn_sink_starts_a_viewer_and_streams_to_it(ros_context, tmp_path, mon
     received, pid_file = tmp_path / "spawned.rrd", tmp_path / "viewer.pid"
     fake = tmp_path / "bin" / "rerun"
     fake.parent.mkdir()
-    fake.write_text(f"#!/bin/sh\necho $$ > '{pid_file}'\n"
-                    f"exec '{RERUN_CLI}' --bind 127.0.0.1 --save '{received}' \"$@\"\n")
+    fake.write_text(
+        f"#!/bin/sh\necho $$ > '{pid_file}'\n"
+        f"exec '{RERUN_CLI}' --bind 127.0.0.1 --save '{received}' \"$@\"\n"
+    )
     fake.chmod(0o755)
     monkeypatch.setenv("PATH", f"{fake.parent}{os.pathsep}{os.environ['PATH']}")
     port = _free_port()
     bridge = None
     try:
-        bridge = _bridge_in_process(ros_context, {"sink": "spawn", "grpc_port": port,
-                                                  "time_kind": "duration"})
+        bridge = _bridge_in_process(
+            ros_context, {"sink": "spawn", "grpc_port": port, "time_kind": "duration"}
+        )
         assert pid_file.exists(), "spawn() did not start the viewer"
         assert bridge.sink_info == {"grpc": f"rerun+http://127.0.0.1:{port}/proxy"}
         stamps, positions = _publish_poses(ros_context, bridge)

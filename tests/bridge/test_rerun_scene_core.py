@@ -7,13 +7,24 @@ import math
 import numpy as np
 import pytest
 from numpy.testing import assert_allclose
-
-from helix_control.rerun_scene import (ENTITY_APPROACH, ENTITY_HELICES, ENTITY_RATES,
-                                       ENTITY_ROBOT, ENTITY_STAGE_LOG, ENTITY_TRAIL,
-                                       ENTITY_TRUTH, ENTITY_TRUTH_BODY, RATE_SERIES_NAMES,
-                                       RerunScene, SceneConfig, Trail, attach_sinks,
-                                       new_recording)
 from rrd_contents import read_recording
+
+from helix_rerun.rerun_scene import (
+    ENTITY_APPROACH,
+    ENTITY_HELICES,
+    ENTITY_RATES,
+    ENTITY_ROBOT,
+    ENTITY_STAGE_LOG,
+    ENTITY_TRAIL,
+    ENTITY_TRUTH,
+    ENTITY_TRUTH_BODY,
+    RATE_SERIES_NAMES,
+    RerunScene,
+    SceneConfig,
+    Trail,
+    attach_sinks,
+    new_recording,
+)
 
 pytest.importorskip("rerun")
 
@@ -21,7 +32,7 @@ pytest.importorskip("rerun")
 def test_trail_decimates_and_stays_bounded():
     trail = Trail(max_points=5, min_step_m=1.0)
     assert trail.add([0, 0, 0])
-    assert not trail.add([0.5, 0, 0])          # closer than the step to the last kept point
+    assert not trail.add([0.5, 0, 0])  # closer than the step to the last kept point
     assert trail.add([1.0, 0, 0])
     for k in range(2, 100):
         trail.add([float(k), 0, 0])
@@ -29,12 +40,15 @@ def test_trail_decimates_and_stays_bounded():
     assert_allclose(trail.points[:, 0], [95, 96, 97, 98, 99])
 
 
-@pytest.mark.parametrize("field, value, match", [
-    ("trail_max_points", 1, "trail_max_points"),
-    ("trail_min_step_m", -1.0, "trail_min_step_m"),
-    ("time_kind", "seconds", "time_kind"),
-    ("body_radius_m", 0.0, "body_radius_m"),
-])
+@pytest.mark.parametrize(
+    "field, value, match",
+    [
+        ("trail_max_points", 1, "trail_max_points"),
+        ("trail_min_step_m", -1.0, "trail_min_step_m"),
+        ("time_kind", "seconds", "time_kind"),
+        ("body_radius_m", 0.0, "body_radius_m"),
+    ],
+)
 def test_scene_config_rejects_bad_values(field, value, match):
     with pytest.raises(ValueError, match=match):
         SceneConfig(**{field: value})
@@ -48,7 +62,8 @@ def test_sinks_reject_unknown_or_incomplete_choices():
         attach_sinks(recording, "save", "")
 
 
-def _write(path, config=SceneConfig(), truth=False):
+def _write(path, config=None, truth=False):
+    config = SceneConfig() if config is None else config
     recording = new_recording()
     attach_sinks(recording, "save", str(path))
     scene = RerunScene(recording, config)
@@ -63,8 +78,16 @@ def _write(path, config=SceneConfig(), truth=False):
         if truth:
             scene.log_truth(t, p + 1e-6, quat)
         scene.log_rates(t, [k, -k, 0.5 * k])
-        scene.log_state(t, stage, 0.1, 0.02, 1.0, 0.5, law="p",
-                        fault_reason="stale pose" if stage == "FAULT" else "")
+        scene.log_state(
+            t,
+            stage,
+            0.1,
+            0.02,
+            1.0,
+            0.5,
+            law="p",
+            fault_reason="stale pose" if stage == "FAULT" else "",
+        )
     recording.flush()
     recording.disconnect()
     return stamps, positions, quat
@@ -94,12 +117,17 @@ def test_recording_holds_what_was_logged(tmp_path):
     assert times == stamps
     assert_allclose(rates, [[k, -k, 0.5 * k] for k in range(50)])
     # stage changes only, faults at ERROR
-    entries = [(t, c["TextLog:text"][0], c["TextLog:level"][0])
-               for t, c in rec.rows[ENTITY_STAGE_LOG]]
+    entries = [
+        (t, c["TextLog:text"][0], c["TextLog:level"][0]) for t, c in rec.rows[ENTITY_STAGE_LOG]
+    ]
     assert [e[1].split()[0].rstrip(":") for e in entries] == [
-        "ALIGN", "SWIM", "ORIENT", "FAULT", "HOLD"]
-    assert [e[0] for e in entries] == [stamps[0], stamps[10], stamps[30], stamps[40],
-                                       stamps[42]]
+        "ALIGN",
+        "SWIM",
+        "ORIENT",
+        "FAULT",
+        "HOLD",
+    ]
+    assert [e[0] for e in entries] == [stamps[0], stamps[10], stamps[30], stamps[40], stamps[42]]
     assert entries[3][1] == "FAULT: stale pose" and entries[3][2] == "ERROR"
     assert {e[2] for e in entries[:3] + entries[4:]} == {"INFO"}
 
@@ -126,5 +154,6 @@ def test_truth_appears_only_when_logged_and_timestamps_can_be_epoch(tmp_path):
     assert "Ellipsoids3D:half_sizes" in rec.static[ENTITY_TRUTH_BODY]
     times, translations = rec.series(ENTITY_TRUTH, "Transform3D:translation")
     assert times == stamps
-    assert_allclose(np.array(translations).reshape(-1, 3), np.array(positions) + 1e-6,
-                    rtol=1e-6, atol=1e-9)
+    assert_allclose(
+        np.array(translations).reshape(-1, 3), np.array(positions) + 1e-6, rtol=1e-6, atol=1e-9
+    )

@@ -7,9 +7,19 @@ import pytest
 import skfuzzy
 from numpy.testing import assert_allclose
 
-from helix_control.fuzzy import (ERROR_TERMS, KI_TABLE, KI_TERMS, KP_TABLE, KP_TERMS,
-                                 RATE_TERMS, FuzzySpec, GainSurface, control_system,
-                                 exact_gains, uniform_terms)
+from helix_control.fuzzy import (
+    ERROR_TERMS,
+    KI_TABLE,
+    KI_TERMS,
+    KP_TABLE,
+    KP_TERMS,
+    RATE_TERMS,
+    FuzzySpec,
+    GainSurface,
+    control_system,
+    exact_gains,
+    uniform_terms,
+)
 
 SPEC = FuzzySpec()  # default universes: sin(6 deg) and 0.15 /s
 
@@ -28,18 +38,21 @@ def _reference(spec, e, r):
     error_terms = uniform_terms(0.0, spec.error_max, 4)
     rate_terms = uniform_terms(-spec.error_rate_max_per_s, spec.error_rate_max_per_s, 7)
     outputs = []
-    for table, names, out_range in ((KP_TABLE, KP_TERMS, spec.kp_range),
-                                    (KI_TABLE, KI_TERMS, spec.ki_range)):
+    for table, names, out_range in (
+        (KP_TABLE, KP_TERMS, spec.kp_range),
+        (KI_TABLE, KI_TERMS, spec.ki_range),
+    ):
         universe = np.linspace(*out_range, spec.output_points)
         out_terms = uniform_terms(*out_range, len(names))
         aggregate = np.zeros_like(universe)
         for row in range(7):
             for col in range(4):
-                strength = min(skfuzzy.trimf(np.array([r]), rate_terms[row])[0],
-                               skfuzzy.trimf(np.array([e]), error_terms[col])[0])
+                strength = min(
+                    skfuzzy.trimf(np.array([r]), rate_terms[row])[0],
+                    skfuzzy.trimf(np.array([e]), error_terms[col])[0],
+                )
                 mf = skfuzzy.trimf(universe, out_terms[names.index(table[row][col])])
-                implied = strength * mf if spec.implication == "product" \
-                    else np.fmin(strength, mf)
+                implied = strength * mf if spec.implication == "product" else np.fmin(strength, mf)
                 aggregate = np.fmax(aggregate, implied)
         outputs.append(skfuzzy.defuzz(universe, aggregate, "centroid"))
     return outputs
@@ -66,10 +79,10 @@ def test_uniform_terms_are_spread_evenly_with_half_triangles_at_the_ends():
     assert_allclose(terms[-1], [20, 25, 25])
     x = np.linspace(0, 25, 251)
     total = sum(skfuzzy.trimf(x, abc) for abc in terms)
-    assert_allclose(total, 1.0, atol=1e-12)   # a partition of unity
+    assert_allclose(total, 1.0, atol=1e-12)  # a partition of unity
 
 
-@pytest.mark.filterwarnings("ignore::DeprecationWarning")   # inside skfuzzy.control
+@pytest.mark.filterwarnings("ignore::DeprecationWarning")  # inside skfuzzy.control
 def test_exact_min_matches_skfuzzy_control_on_500_random_inputs():
     from skfuzzy import control as ctrl
 
@@ -112,18 +125,19 @@ def test_corner_values_follow_the_tables():
     # At a term peak only one rule fires, so the output is that term's centroid.
     kp, ki = exact_gains(SPEC, [0.0, SPEC.error_max], [0.0, 0.0])
     step = 5.0
-    assert kp[0] == pytest.approx(15.0, abs=1e-9)                 # ZO, ZO -> M
-    assert kp[1] == pytest.approx(5.0, abs=1e-9)                  # PB, ZO -> SS
-    assert ki[0] == pytest.approx(0.0, abs=1e-9)                  # ZO, ZO -> ZO
-    assert ki[1] == pytest.approx(2.0 / 3.0, abs=1e-9)            # PB, ZO -> PM
+    assert kp[0] == pytest.approx(15.0, abs=1e-9)  # ZO, ZO -> M
+    assert kp[1] == pytest.approx(5.0, abs=1e-9)  # PB, ZO -> SS
+    assert ki[0] == pytest.approx(0.0, abs=1e-9)  # ZO, ZO -> ZO
+    assert ki[1] == pytest.approx(2.0 / 3.0, abs=1e-9)  # PB, ZO -> PM
     kp_bb, _ = exact_gains(SPEC, 0.0, SPEC.error_rate_max_per_s)  # ZO, PB -> BB (half)
     assert kp_bb == pytest.approx(25.0 - step / 3.0, abs=1e-9)
 
 
 def test_inputs_outside_the_universes_are_clipped():
     kp, ki = exact_gains(SPEC, [-1.0, 10.0], [-5.0, 5.0])
-    kp_edge, ki_edge = exact_gains(SPEC, [0.0, SPEC.error_max],
-                                   [-SPEC.error_rate_max_per_s, SPEC.error_rate_max_per_s])
+    kp_edge, ki_edge = exact_gains(
+        SPEC, [0.0, SPEC.error_max], [-SPEC.error_rate_max_per_s, SPEC.error_rate_max_per_s]
+    )
     assert_allclose(kp, kp_edge)
     assert_allclose(ki, ki_edge)
 
@@ -138,8 +152,9 @@ def test_fast_path_within_half_a_percent_everywhere(implication):
     n = 1 if implication == "product" else 2
     grid_e, grid_r = np.meshgrid(np.linspace(0, 1, 156 // n + 1), np.linspace(-1, 1, 300 // n + 1))
     rng = np.random.default_rng(4)
-    e = np.concatenate([grid_e.ravel(), rng.uniform(0, 0.1, 8000 // n),
-                        rng.uniform(0, 1, 8000 // n)])
+    e = np.concatenate(
+        [grid_e.ravel(), rng.uniform(0, 0.1, 8000 // n), rng.uniform(0, 1, 8000 // n)]
+    )
     r = np.concatenate([grid_r.ravel(), rng.uniform(-1, 1, 16000 // n)])
     e, r = e * spec.error_max, r * spec.error_rate_max_per_s
     kp, ki = exact_gains(spec, e, r)
@@ -157,13 +172,16 @@ def test_fast_path_scales_with_the_output_ranges_and_clips():
     assert base.gains(-1.0, -1.0) == base.gains(0.0, -SPEC.error_rate_max_per_s)
 
 
-@pytest.mark.parametrize("kwargs, match", [
-    ({"error_max": 0.0}, "error_max"),
-    ({"error_rate_max_per_s": math.inf}, "error_rate_max_per_s"),
-    ({"kp_range": (5.0, 1.0)}, "kp_range"),
-    ({"implication": "sum"}, "implication"),
-    ({"output_points": 100}, "output_points"),
-])
+@pytest.mark.parametrize(
+    "kwargs, match",
+    [
+        ({"error_max": 0.0}, "error_max"),
+        ({"error_rate_max_per_s": math.inf}, "error_rate_max_per_s"),
+        ({"kp_range": (5.0, 1.0)}, "kp_range"),
+        ({"implication": "sum"}, "implication"),
+        ({"output_points": 100}, "output_points"),
+    ],
+)
 def test_spec_validation(kwargs, match):
     with pytest.raises(ValueError, match=match):
         FuzzySpec(**kwargs)

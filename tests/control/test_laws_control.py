@@ -8,12 +8,21 @@ from numpy.testing import assert_allclose
 
 from helix_control.fuzzy import FuzzySpec, GainSurface
 from helix_control.geometry import helix_errors
-from helix_control.laws import (FuzzyPILaw, PILaw, PLaw, SwitchedLaw, pi_output,
-                                pi_state_update, saturate_about, saturate_rates)
-from helix_control.rotations import matrix_from_x_axis
+from helix_control.laws import (
+    FuzzyPILaw,
+    PILaw,
+    PLaw,
+    SwitchedLaw,
+    pi_output,
+    pi_state_update,
+    saturate_about,
+    saturate_rates,
+)
+from helix_core.rotations import matrix_from_x_axis
 
-SPEC = FuzzySpec(error_max=math.sin(math.radians(0.2)),
-                 error_rate_max_per_s=5 * math.sin(math.radians(0.2)))
+SPEC = FuzzySpec(
+    error_max=math.sin(math.radians(0.2)), error_rate_max_per_s=5 * math.sin(math.radians(0.2))
+)
 
 
 def _fuzzy(kp_scale=24.0, ki_scale=1000.0):
@@ -21,29 +30,37 @@ def _fuzzy(kp_scale=24.0, ki_scale=1000.0):
 
 
 def _errors(angle_deg, azimuth=0.3):
-    target = [math.cos(math.radians(angle_deg)),
-              math.sin(math.radians(angle_deg)) * math.cos(azimuth),
-              math.sin(math.radians(angle_deg)) * math.sin(azimuth)]
+    target = [
+        math.cos(math.radians(angle_deg)),
+        math.sin(math.radians(angle_deg)) * math.cos(azimuth),
+        math.sin(math.radians(angle_deg)) * math.sin(azimuth),
+    ]
     return helix_errors(np.eye(3), target)
 
 
-@pytest.mark.parametrize("rates, expected", [
-    ([10.0, -4.0, -6.0], [10.0, -4.0, -6.0]),
-    ([100.0, -40.0, -60.0], [50.0, -20.0, -30.0]),
-    ([-30.0, 90.0, -60.0], [-50.0 / 3, 50.0, -100.0 / 3]),
-])
+@pytest.mark.parametrize(
+    "rates, expected",
+    [
+        ([10.0, -4.0, -6.0], [10.0, -4.0, -6.0]),
+        ([100.0, -40.0, -60.0], [50.0, -20.0, -30.0]),
+        ([-30.0, 90.0, -60.0], [-50.0 / 3, 50.0, -100.0 / 3]),
+    ],
+)
 def test_saturate_rates_scales_and_keeps_the_zero_sum(rates, expected):
     out = saturate_rates(rates, 50.0)
     assert_allclose(out, expected)
     assert out.sum() == pytest.approx(0.0, abs=1e-12)
 
 
-@pytest.mark.parametrize("common, deviation, expected", [
-    (40.0, [5.0, -2.5, -2.5], [45.0, 37.5, 37.5]),
-    (40.0, [20.0, -10.0, -10.0], [50.0, 35.0, 35.0]),       # deviation halved
-    (50.0, [20.0, -10.0, -10.0], [50.0, 50.0, 50.0]),       # no headroom at all
-    (70.0, [0.0, 0.0, 0.0], [50.0, 50.0, 50.0]),            # common clipped
-])
+@pytest.mark.parametrize(
+    "common, deviation, expected",
+    [
+        (40.0, [5.0, -2.5, -2.5], [45.0, 37.5, 37.5]),
+        (40.0, [20.0, -10.0, -10.0], [50.0, 35.0, 35.0]),  # deviation halved
+        (50.0, [20.0, -10.0, -10.0], [50.0, 50.0, 50.0]),  # no headroom at all
+        (70.0, [0.0, 0.0, 0.0], [50.0, 50.0, 50.0]),  # common clipped
+    ],
+)
 def test_saturate_about_keeps_the_sum_and_the_limit(common, deviation, expected):
     out = saturate_about(common, deviation, 50.0)
     assert_allclose(out, expected)
@@ -60,7 +77,7 @@ def test_p_law_is_proportional_then_saturated():
     law = PLaw(50.0, 50.0)
     e = _errors(3.0)
     assert_allclose(law.update(e, 0.01), 50.0 * e)
-    big = law.update(_errors(120.0, azimuth=math.pi / 2), 0.01)   # |E1| = 1
+    big = law.update(_errors(120.0, azimuth=math.pi / 2), 0.01)  # |E1| = 1
     assert np.max(np.abs(big)) == pytest.approx(50.0)
     assert big.sum() == pytest.approx(0.0, abs=1e-12)
     assert law.gains == (50.0, 0.0) and law.active == "p"
@@ -126,7 +143,7 @@ def test_switched_law_uses_p_outside_and_fuzzy_inside_with_hysteresis():
     assert law.active == "p"
     law.update(_errors(5.9), 0.01)
     assert law.active == "fuzzy_pi"
-    law.update(_errors(6.3), 0.01)          # inside the hysteresis band: stays fuzzy
+    law.update(_errors(6.3), 0.01)  # inside the hysteresis band: stays fuzzy
     assert law.active == "fuzzy_pi"
     law.update(_errors(6.6), 0.01)
     assert law.active == "p"
@@ -138,12 +155,13 @@ def test_switched_law_resets_the_fuzzy_integral_on_every_entry():
         law.update(_errors(1.0), 0.01)
     assert law.fine.integrals_hz != (0.0, 0.0)
     law.update(_errors(20.0), 0.01)
-    law.update(_errors(1.0), 0.01)          # re-entry: reset, then one step of integration
+    law.update(_errors(1.0), 0.01)  # re-entry: reset, then one step of integration
     assert max(abs(v) for v in law.fine.integrals_hz) < 1.0
 
 
-@pytest.mark.parametrize("make", [lambda: PLaw(50.0, 50.0), lambda: PILaw(80.0, 50.0, 50.0, 0.1),
-                                  _fuzzy])
+@pytest.mark.parametrize(
+    "make", [lambda: PLaw(50.0, 50.0), lambda: PILaw(80.0, 50.0, 50.0, 0.1), _fuzzy]
+)
 def test_every_law_gives_a_pure_rotation_within_the_limit(make):
     law = make()
     rng = np.random.default_rng(5)

@@ -7,9 +7,16 @@ import numpy as np
 import pytest
 from numpy.testing import assert_allclose
 
-from helix_control.mission import (MISSION_PARAMETERS, Goal, Mission, MissionOutput,
-                                   MissionParams, Stage, mission_params_from_overrides)
-from helix_control.rotations import matrix_from_x_axis, matrix_to_quat
+from helix_control.mission import (
+    MISSION_PARAMETERS,
+    Goal,
+    Mission,
+    MissionOutput,
+    MissionParams,
+    Stage,
+    mission_params_from_overrides,
+)
+from helix_core.rotations import matrix_from_x_axis, matrix_to_quat
 from helix_sim.params import config_from_overrides
 from helix_sim.plant import Plant
 
@@ -41,20 +48,23 @@ def test_parameter_spec_covers_every_field_with_its_default():
         assert spec.type_name in ("float", "str")
 
 
-@pytest.mark.parametrize("overrides, match", [
-    ({"law": "lqr"}, "law must be one of"),
-    ({"mode": "fast"}, "mode must be one of"),
-    ({"omega_max_hz": 0.0}, "omega_max_hz must be in"),
-    ({"p_gain": -1.0}, "p_gain must be in"),
-    ({"coarse_p_gain": math.nan}, "coarse_p_gain must be a finite number"),
-    ({"align_threshold_rad": 1.5}, "align_threshold_rad must be in"),
-    ({"realign_angle_rad": 0.1}, "realign_angle_rad must exceed align_threshold_rad"),
-    ({"switch_hysteresis_rad": -0.01}, "switch_hysteresis_rad must be in"),
-    ({"reacquire_factor": 0.5}, "reacquire_factor must be in"),
-    ({"fuzzy_error_max": 2.0}, "fuzzy_error_max must be in"),
-    ({"fuzzy_implication": "sum"}, "fuzzy_implication must be one of"),
-    ({"pi_kp": True}, "pi_kp must be a finite number"),
-])
+@pytest.mark.parametrize(
+    "overrides, match",
+    [
+        ({"law": "lqr"}, "law must be one of"),
+        ({"mode": "fast"}, "mode must be one of"),
+        ({"omega_max_hz": 0.0}, "omega_max_hz must be in"),
+        ({"p_gain": -1.0}, "p_gain must be in"),
+        ({"coarse_p_gain": math.nan}, "coarse_p_gain must be a finite number"),
+        ({"align_threshold_rad": 1.5}, "align_threshold_rad must be in"),
+        ({"realign_angle_rad": 0.1}, "realign_angle_rad must exceed align_threshold_rad"),
+        ({"switch_hysteresis_rad": -0.01}, "switch_hysteresis_rad must be in"),
+        ({"reacquire_factor": 0.5}, "reacquire_factor must be in"),
+        ({"fuzzy_error_max": 2.0}, "fuzzy_error_max must be in"),
+        ({"fuzzy_implication": "sum"}, "fuzzy_implication must be one of"),
+        ({"pi_kp": True}, "pi_kp must be a finite number"),
+    ],
+)
 def test_bad_parameters_are_refused_with_a_reason(overrides, match):
     with pytest.raises(ValueError, match=match):
         MissionParams(**overrides)
@@ -71,12 +81,15 @@ def test_overrides_parse_strings_and_refuse_unknown_names():
         mission_params_from_overrides({"p_gain": "fast"})
 
 
-@pytest.mark.parametrize("kwargs, match", [
-    ({"position_m": [0, 0], "approach": [1, 0, 0]}, "shape"),
-    ({"position_m": [0, 0, math.inf], "approach": [1, 0, 0]}, "finite"),
-    ({"position_m": [0, 0, 0], "approach": [0, 0, 0]}, "non-zero"),
-    ({"position_m": [0, 0, 0], "approach": [1, 0, 0], "position_tolerance_m": -1}, ">= 0"),
-])
+@pytest.mark.parametrize(
+    "kwargs, match",
+    [
+        ({"position_m": [0, 0], "approach": [1, 0, 0]}, "shape"),
+        ({"position_m": [0, 0, math.inf], "approach": [1, 0, 0]}, "finite"),
+        ({"position_m": [0, 0, 0], "approach": [0, 0, 0]}, "non-zero"),
+        ({"position_m": [0, 0, 0], "approach": [1, 0, 0], "position_tolerance_m": -1}, ">= 0"),
+    ],
+)
 def test_goal_validation(kwargs, match):
     with pytest.raises(ValueError, match=match):
         Goal(**kwargs)
@@ -94,14 +107,17 @@ def test_idle_without_goal_gives_zero_rates():
     assert_allclose(out.rates_hz, 0.0)
 
 
-@pytest.mark.parametrize("t, position, orientation, match", [
-    (math.nan, [0, 0, 0], IDENTITY, "time stamp is not finite"),
-    ("soon", [0, 0, 0], IDENTITY, "time stamp is not a number"),
-    (1.0, [0, 0, math.nan], IDENTITY, "position is not finite"),
-    (1.0, [0, 0], IDENTITY, "position must be 3 numbers"),
-    (1.0, [0, 0, 0], (0, 0, 0, 0), "zero norm"),
-    (1.0, [0, 0, 0], (0, 0, math.inf, 1), "orientation is not finite"),
-])
+@pytest.mark.parametrize(
+    "t, position, orientation, match",
+    [
+        (math.nan, [0, 0, 0], IDENTITY, "time stamp is not finite"),
+        ("soon", [0, 0, 0], IDENTITY, "time stamp is not a number"),
+        (1.0, [0, 0, math.nan], IDENTITY, "position is not finite"),
+        (1.0, [0, 0], IDENTITY, "position must be 3 numbers"),
+        (1.0, [0, 0, 0], (0, 0, 0, 0), "zero norm"),
+        (1.0, [0, 0, 0], (0, 0, math.inf, 1), "orientation is not finite"),
+    ],
+)
 def test_bad_input_faults_with_a_reason_and_never_raises(t, position, orientation, match):
     mission = Mission()
     mission.set_goal(FIG6_GOAL)

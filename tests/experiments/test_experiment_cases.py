@@ -6,9 +6,17 @@ import math
 import numpy as np
 import pytest
 
-from helix_sim import experiment, paper_figures
-from helix_sim.experiments import (CASES, Trace, resolve, resolve_random, run_random,
-                                   run_setup, split_overrides, trace_metrics)
+from helix_experiments import experiment, paper_figures
+from helix_experiments.experiments import (
+    CASES,
+    Trace,
+    resolve,
+    resolve_random,
+    run_random,
+    run_setup,
+    split_overrides,
+    trace_metrics,
+)
 
 
 @pytest.fixture(scope="module")
@@ -43,13 +51,12 @@ def test_without_the_disturbance_p_has_no_steady_state_error():
     assert m["steady_state_error_deg"] < 0.01
 
 
-@pytest.mark.parametrize("case, law", [("fig4", "fuzzy_pi"), ("fig5b", "proposed"),
-                                       ("fig5b", "p")])
+@pytest.mark.parametrize("case, law", [("fig4", "fuzzy_pi"), ("fig5b", "proposed"), ("fig5b", "p")])
 def test_180_degrees_does_not_stall(case, law):
     trace, m = run_setup(resolve(case, law))
     errors = np.degrees(trace.arrays()["heading_error_rad"])
     assert errors[0] == pytest.approx(180.0)
-    assert errors[50] < 179.0               # moving after half a second
+    assert errors[50] < 179.0  # moving after half a second
     assert m["final_heading_error_deg"] < 0.1
 
 
@@ -58,7 +65,7 @@ def test_random_subset_converges_within_20_s():
     result = run_random(params, sim, count=12, seed=3)
     assert result["converged"] == 12
     assert result["worst"]["time_to_0p1_deg_s"] < 20.0
-    assert result["worst"]["final_position_error_m"] < 1e-12   # pure rotations
+    assert result["worst"]["final_position_error_m"] < 1e-12  # pure rotations
 
 
 def test_metrics_on_a_hand_made_trace():
@@ -77,8 +84,8 @@ def test_metrics_on_a_hand_made_trace():
         trace.stage.append(3)
         trace.law.append("p")
     m = trace_metrics(trace, target, (0, 0, 0), math.radians(0.1))
-    assert m["rise_time_s"] == pytest.approx(0.2)         # first at <= 1 deg
-    assert m["settling_time_s"] == pytest.approx(0.3)     # within 0.5 deg from 0.3 s on
+    assert m["rise_time_s"] == pytest.approx(0.2)  # first at <= 1 deg
+    assert m["settling_time_s"] == pytest.approx(0.3)  # within 0.5 deg from 0.3 s on
     assert m["time_to_0p1_deg_s"] == pytest.approx(0.5)
     assert m["overshoot_deg"] == pytest.approx(0.3)
     assert m["effort"] == pytest.approx(2.0 * 0.5)
@@ -104,8 +111,16 @@ def test_cases_are_the_papers():
 def test_experiment_cli_json(capsys):
     assert experiment.main(["fig5b", "--json", "--duration", "3"]) == 0
     result = json.loads(capsys.readouterr().out)
-    for key in ("rise_time_s", "settling_time_s", "final_heading_error_deg", "overshoot_deg",
-                "stage_times_s", "final_position_error_m", "total_time_s", "effort"):
+    for key in (
+        "rise_time_s",
+        "settling_time_s",
+        "final_heading_error_deg",
+        "overshoot_deg",
+        "stage_times_s",
+        "final_position_error_m",
+        "total_time_s",
+        "effort",
+    ):
         assert key in result
     assert result["case"] == "fig5b" and result["duration_s"] == pytest.approx(3.0)
 
@@ -116,12 +131,15 @@ def test_experiment_cli_random_table(capsys):
     assert "worst.time_to_0p1_deg_s" in out and "converged" in out
 
 
-@pytest.mark.parametrize("argv, message", [
-    (["fig6", "--param", "nope=1"], "unknown parameter"),
-    (["fig6", "--param", "p_gain"], "NAME=VALUE"),
-    (["fig6", "--param", "p_gain=-3"], "p_gain must be in"),
-    (["fig9"], "invalid choice"),
-])
+@pytest.mark.parametrize(
+    "argv, message",
+    [
+        (["fig6", "--param", "nope=1"], "unknown parameter"),
+        (["fig6", "--param", "p_gain"], "NAME=VALUE"),
+        (["fig6", "--param", "p_gain=-3"], "p_gain must be in"),
+        (["fig9"], "invalid choice"),
+    ],
+)
 def test_experiment_cli_errors_exit_2(capsys, argv, message):
     assert experiment.main(argv) == 2
     assert message in capsys.readouterr().err
@@ -130,12 +148,23 @@ def test_experiment_cli_errors_exit_2(capsys, argv, message):
 def test_paper_figures_tables_render():
     # The full run is a CLI job; here only the table code on a tiny stand-in of its data.
     _, m = run_setup(resolve("fig5b"), duration_s=2.0)
-    data = {"runs": {("fig5b", "proposed", None): (None, m)},
-            "variants": {("paper Kp/Ki ranges", "fig5b"): (None, m)},
-            "randoms": {"proposed": {"converged": 1, "count": 1, "worst": {
-                "time_to_0p1_deg_s": 1.0, "final_heading_error_deg": 0.01,
-                "overshoot_deg": 0.0, "rise_time_s": 0.5}}},
-            "random_count": 1}
+    data = {
+        "runs": {("fig5b", "proposed", None): (None, m)},
+        "variants": {("paper Kp/Ki ranges", "fig5b"): (None, m)},
+        "randoms": {
+            "proposed": {
+                "converged": 1,
+                "count": 1,
+                "worst": {
+                    "time_to_0p1_deg_s": 1.0,
+                    "final_heading_error_deg": 0.01,
+                    "overshoot_deg": 0.0,
+                    "rise_time_s": 0.5,
+                },
+            }
+        },
+        "random_count": 1,
+    }
     text = paper_figures.tables_markdown(data)
     assert "| fig5b | proposed | - |" in text
     assert "1/1" in text

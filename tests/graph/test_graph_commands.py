@@ -15,36 +15,38 @@ pytestmark = [pytest.mark.ros, pytest.mark.graph]
 
 rclpy = pytest.importorskip("rclpy")
 from geometry_msgs.msg import PoseStamped  # noqa: E402
-from helix_msgs.msg import ControllerState  # noqa: E402
 from rclpy.parameter import Parameter  # noqa: E402
 
+from helix_control.mission import Stage  # noqa: E402
+from helix_msgs.msg import ControllerState  # noqa: E402
+from helix_ros.messages import stamp_to_s  # noqa: E402
+from helix_ros.qos import POSE_QOS, STATE_QOS  # noqa: E402
 from support.nodes_doc import SIM_YAML  # noqa: E402
 from support.probe import Probe, spinning  # noqa: E402
 from support.processes import ROOT, Child, executable, running  # noqa: E402
 from support.ros import spin_until  # noqa: E402
-
-from helix_control.conversions import stamp_to_s  # noqa: E402
-from helix_control.mission import Stage  # noqa: E402
-from helix_control.qos import POSE_QOS, STATE_QOS  # noqa: E402
 
 HELIX = str(ROOT / "bin" / "helix")
 GOAL = executable("helix_control", "goal")
 FIG6 = ["--position", "-0.010", "-0.015", "0.020", "--approach", "4", "7", "-4"]
 
 
-@pytest.mark.parametrize("args, message", [
-    ([], "required"),
-    (["--position", "0", "0", "--approach", "1", "0", "0"], "expected 3 arguments"),
-    (["--position", "nan", "0", "0", "--approach", "1", "0", "0"], "not a finite number"),
-    (["--position", "x", "0", "0", "--approach", "1", "0", "0"], "invalid number value"),
-    (["--position", "0", "0", "0", "--approach", "0", "0", "0"], "approach must be non-zero"),
-    (FIG6 + ["--timeout", "-1"], "--timeout must be > 0"),
-    (FIG6 + ["--position-tolerance", "-1"], "position_tolerance_m"),
-    (FIG6 + ["--bogus"], "unrecognized arguments"),
-], ids=["nothing", "short", "nan", "text", "zero-approach", "timeout", "tolerance", "unknown"])
+@pytest.mark.parametrize(
+    "args, message",
+    [
+        ([], "required"),
+        (["--position", "0", "0", "--approach", "1", "0", "0"], "expected 3 arguments"),
+        (["--position", "nan", "0", "0", "--approach", "1", "0", "0"], "not a finite number"),
+        (["--position", "x", "0", "0", "--approach", "1", "0", "0"], "invalid number value"),
+        (["--position", "0", "0", "0", "--approach", "0", "0", "0"], "approach must be non-zero"),
+        (FIG6 + ["--timeout", "-1"], "--timeout must be > 0"),
+        (FIG6 + ["--position-tolerance", "-1"], "position_tolerance_m"),
+        (FIG6 + ["--bogus"], "unrecognized arguments"),
+    ],
+    ids=["nothing", "short", "nan", "text", "zero-approach", "timeout", "tolerance", "unknown"],
+)
 def test_goal_bad_arguments_exit_2_with_one_line(ros_env, args, message):
-    result = subprocess.run([GOAL, *args], env=ros_env, capture_output=True, text=True,
-                            timeout=60)
+    result = subprocess.run([GOAL, *args], env=ros_env, capture_output=True, text=True, timeout=60)
     assert result.returncode == 2
     lines = result.stderr.strip().splitlines()
     assert len(lines) == 1 and message in lines[0], result.stderr
@@ -52,8 +54,13 @@ def test_goal_bad_arguments_exit_2_with_one_line(ros_env, args, message):
 
 
 def test_goal_without_a_controller_times_out_with_3(ros_env):
-    result = subprocess.run([GOAL, *FIG6, "--wait", "--timeout", "1.5"], env=ros_env,
-                            capture_output=True, text=True, timeout=60)
+    result = subprocess.run(
+        [GOAL, *FIG6, "--wait", "--timeout", "1.5"],
+        env=ros_env,
+        capture_output=True,
+        text=True,
+        timeout=60,
+    )
     assert result.returncode == 3
     assert "no subscriber on /helix/goal" in result.stderr
 
@@ -61,8 +68,10 @@ def test_goal_without_a_controller_times_out_with_3(ros_env):
 def _run_against_controller(ros_context, ros_env, args, **overrides):
     from helix_control.controller_node import ControllerNode
 
-    controller = ControllerNode(context=ros_context, parameter_overrides=[
-        Parameter(k, value=v) for k, v in overrides.items()])
+    controller = ControllerNode(
+        context=ros_context,
+        parameter_overrides=[Parameter(k, value=v) for k, v in overrides.items()],
+    )
     with spinning(ros_context, controller) as executor:
         child = Child([GOAL, *args], env=ros_env)
         try:
@@ -74,8 +83,10 @@ def _run_against_controller(ros_context, ros_env, args, **overrides):
 
 def test_goal_outside_the_workspace_exits_1_with_the_reason(ros_context, ros_env):
     child, goal = _run_against_controller(
-        ros_context, ros_env, ["--position", "0.5", "0", "0", "--approach", "1", "0", "0",
-                               "--wait", "--timeout", "30"])
+        ros_context,
+        ros_env,
+        ["--position", "0.5", "0", "0", "--approach", "1", "0", "0", "--wait", "--timeout", "30"],
+    )
     assert child.process.returncode == 1, child.output()
     assert "FAULT: goal rejected" in child.output() and "outside the workspace" in child.output()
     assert goal is None
@@ -90,13 +101,19 @@ def test_goal_without_wait_is_delivered_and_returns_0(ros_context, ros_env):
 
 
 def test_helix_executables_and_unknown_executable(ros_env):
-    listing = subprocess.run([HELIX, "executables"], env=ros_env, capture_output=True,
-                             text=True, timeout=30)
+    listing = subprocess.run(
+        [HELIX, "executables"], env=ros_env, capture_output=True, text=True, timeout=30
+    )
     assert listing.returncode == 0
     for line in ("helix_sim simulator", "helix_control controller", "helix_control goal"):
         assert line in listing.stdout
-    missing = subprocess.run([HELIX, "run", "helix_sim", "simulatr"], env=ros_env,
-                             capture_output=True, text=True, timeout=30)
+    missing = subprocess.run(
+        [HELIX, "run", "helix_sim", "simulatr"],
+        env=ros_env,
+        capture_output=True,
+        text=True,
+        timeout=30,
+    )
     assert missing.returncode == 1
     assert "no executable 'simulatr'" in missing.stderr and "helix_sim simulator" in missing.stderr
 
@@ -104,9 +121,23 @@ def test_helix_executables_and_unknown_executable(ros_env):
 def test_helix_run_with_namespace_remap_and_parameter_file(ros_context, ros_env):
     probe = Probe(ros_context, namespace="robot2")
     poses = probe.listen(PoseStamped, "pose", POSE_QOS)
-    command = [HELIX, "run", "helix_sim", "simulator", "--ros-args", "-r", "__ns:=/robot2",
-               "--params-file", str(SIM_YAML), "-p", "pose_rate_hz:=50.0",
-               "-p", "world_frame:=lab", "-p", "real_time_factor:=4.0"]
+    command = [
+        HELIX,
+        "run",
+        "helix_sim",
+        "simulator",
+        "--ros-args",
+        "-r",
+        "__ns:=/robot2",
+        "--params-file",
+        str(SIM_YAML),
+        "-p",
+        "pose_rate_hz:=50.0",
+        "-p",
+        "world_frame:=lab",
+        "-p",
+        "real_time_factor:=4.0",
+    ]
     with running(command, env=ros_env) as [child], spinning(ros_context, probe) as executor:
         assert spin_until(executor, lambda: len(poses) >= 10, 30.0), child.output()
     assert poses[-1].header.frame_id == "lab"
@@ -120,8 +151,9 @@ def test_helix_graph_runs_the_loop_and_stops_every_child(ros_context, ros_env):
     graph = Child([HELIX, "graph", "--real-time-factor", "4"], env=ros_env)
     try:
         with spinning(ros_context, probe) as executor:
-            assert spin_until(executor, lambda: any(s.stage == Stage.IDLE for s in states),
-                              30.0), graph.output()
+            assert spin_until(executor, lambda: any(s.stage == Stage.IDLE for s in states), 30.0), (
+                graph.output()
+            )
         pids = [int(p) for p in re.search(r"pids ([\d ]+)\)", graph.output()).group(1).split()]
         assert len(pids) == 2
         graph.process.send_signal(signal.SIGTERM)

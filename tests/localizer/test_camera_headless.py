@@ -10,8 +10,8 @@ from __future__ import annotations
 import math
 
 import pytest
-
 from camera_headless import CAMERA_TUNING, run_mission
+
 from helix_sim.camera_model import CameraParams
 
 # The tolerance the stand-in test states (docs/localizer.md): HOLD lasts while the *measured*
@@ -31,8 +31,13 @@ def test_camera_tuning_settles_behind_the_camera(seed):
 
 
 def test_default_tuning_does_not_settle_with_50_ms_latency():
-    camera = CameraParams(position_noise_m=0.0, angle_noise_rad=0.0, latency_min_s=0.05,
-                          latency_max_s=0.05, drop_probability=0.0)
+    camera = CameraParams(
+        position_noise_m=0.0,
+        angle_noise_rad=0.0,
+        latency_min_s=0.05,
+        latency_max_s=0.05,
+        drop_probability=0.0,
+    )
     outcome = run_mission(camera, {}, time_limit_s=25.0)
     assert not outcome.held
     assert outcome.stage_changes > 10  # it keeps re-aligning: a limit cycle, not a stall

@@ -23,8 +23,8 @@ import math
 
 import numpy as np
 import pytest
-
 from camera_headless import CAMERA_TUNING, FIG6_APPROACH, FIG6_POSITION_M
+
 from support.processes import Child, executable, running
 from support.ros import spin_until
 
@@ -37,13 +37,20 @@ REAL_TIME_FACTOR = 1.0
 # camera's releases and the watchdog move in /clock steps (at most 10 ms of sim time), so the
 # latency seen is 20-60 ms.
 TICK_RATE_HZ = 250.0
-CAMERA = {"rate_hz": 30.0, "position_noise_m": 2e-6, "angle_noise_rad": 0.002,
-          "latency_min_s": 0.020, "latency_max_s": 0.050, "drop_probability": 0.05, "seed": 1}
+CAMERA = {
+    "rate_hz": 30.0,
+    "position_noise_m": 2e-6,
+    "angle_noise_rad": 0.002,
+    "latency_min_s": 0.020,
+    "latency_max_s": 0.050,
+    "drop_probability": 0.05,
+    "seed": 1,
+}
 # Twice the controller's default (0.25 s): on the 2-core CI machine a process of the graph
 # once stalled long enough (0.28 s without a frame) to fault the mission at the default.
 POSE_TIMEOUT_S = 0.5
-WATCHDOG_PERIOD_S = 0.05      # min(0.05, pose_timeout_s / 4)
-FAULT_MARGIN_S = 0.25         # sim time, for message delivery and /clock steps
+WATCHDOG_PERIOD_S = 0.05  # min(0.05, pose_timeout_s / 4)
+FAULT_MARGIN_S = 0.25  # sim time, for message delivery and /clock steps
 OUTAGE_S = 1.5
 OUTAGE_LEAD_S = 0.2
 HOLD_FOR_S = 1.0
@@ -65,13 +72,22 @@ def _ros_args(*pairs, remaps=(), sim_time=True):
 
 
 def _commands():
-    simulator = [executable("helix_sim", "simulator"), *_ros_args(  # it owns the clock
-        ("real_time_factor", REAL_TIME_FACTOR), ("tick_rate_hz", TICK_RATE_HZ), sim_time=False)]
-    camera = [executable("helix_sim", "camera_standin"), *_ros_args(
-        *CAMERA.items(), remaps=["pose_truth:=pose"])]
-    controller = [executable("helix_control", "controller"), *_ros_args(
-        *CAMERA_TUNING.items(), ("pose_timeout_s", POSE_TIMEOUT_S),
-        remaps=["pose:=camera/pose"])]
+    simulator = [
+        executable("helix_sim", "simulator"),
+        *_ros_args(  # it owns the clock
+            ("real_time_factor", REAL_TIME_FACTOR), ("tick_rate_hz", TICK_RATE_HZ), sim_time=False
+        ),
+    ]
+    camera = [
+        executable("helix_sim", "camera_standin"),
+        *_ros_args(*CAMERA.items(), remaps=["pose_truth:=pose"]),
+    ]
+    controller = [
+        executable("helix_control", "controller"),
+        *_ros_args(
+            *CAMERA_TUNING.items(), ("pose_timeout_s", POSE_TIMEOUT_S), remaps=["pose:=camera/pose"]
+        ),
+    ]
     return simulator, camera, controller
 
 
@@ -80,25 +96,28 @@ class Recorder:
 
     def __init__(self, node):
         from geometry_msgs.msg import PoseStamped
-        from helix_msgs.msg import ControllerState
         from std_msgs.msg import Float64MultiArray
 
-        from helix_control.qos import POSE_QOS, RATES_QOS, STATE_QOS
+        from helix_msgs.msg import ControllerState
+        from helix_ros.qos import POSE_QOS, RATES_QOS, STATE_QOS
 
         self.node = node
         self.truth, self.frames, self.states, self.rates = [], [], [], []
         node.create_subscription(PoseStamped, "pose", self._into(self.truth), POSE_QOS)
         node.create_subscription(PoseStamped, "camera/pose", self._into(self.frames), POSE_QOS)
-        node.create_subscription(ControllerState, "controller_state", self._into(self.states),
-                                 STATE_QOS)
-        node.create_subscription(Float64MultiArray, "flagella_rates", self._into(self.rates),
-                                 RATES_QOS)
+        node.create_subscription(
+            ControllerState, "controller_state", self._into(self.states), STATE_QOS
+        )
+        node.create_subscription(
+            Float64MultiArray, "flagella_rates", self._into(self.rates), RATES_QOS
+        )
 
     def _into(self, store):
         def callback(msg):
             now_s = self.node.get_clock().now().nanoseconds * 1e-9
             if now_s > 0.0:  # before the first /clock the probe's sim time reads 0
                 store.append((now_s, msg))
+
         return callback
 
     def stage_held_for(self, stage: int, duration_s: float, after_s: float = -math.inf) -> bool:
@@ -119,9 +138,9 @@ def _stamp(msg) -> float:
 
 
 def _true_errors(truth_msg):
-    from helix_control.conversions import pose_from_msg
     from helix_control.geometry import heading_error_rad
-    from helix_control.rotations import quat_to_matrix
+    from helix_core.rotations import quat_to_matrix
+    from helix_ros.messages import pose_from_msg
 
     position, orientation = pose_from_msg(truth_msg)
     distance = float(np.linalg.norm(position - np.array(FIG6_POSITION_M)))
@@ -145,8 +164,12 @@ def test_fig6_mission_and_outage_behind_a_camera_like_localizer(ros_context, ros
     from rclpy.node import Node
     from rclpy.parameter import Parameter
 
-    node = Node("localizer_probe", namespace="/helix", context=ros_context,
-                parameter_overrides=[Parameter("use_sim_time", value=True)])
+    node = Node(
+        "localizer_probe",
+        namespace="/helix",
+        context=ros_context,
+        parameter_overrides=[Parameter("use_sim_time", value=True)],
+    )
     recorder = Recorder(node)
     executor = SingleThreadedExecutor(context=ros_context)
     executor.add_node(node)
@@ -154,86 +177,120 @@ def test_fig6_mission_and_outage_behind_a_camera_like_localizer(ros_context, ros
     goal_child = None
     try:
         with running(*_commands(), env=ros_env) as children:
+
             def alive():
                 return all(child.poll() is None for child in children)
 
             def logs():
                 return "\n".join(f"--- {c.command[0]}\n{c.output()[-3000:]}" for c in children)
 
-            assert spin_until(executor, lambda: not alive() or (
-                recorder.frames and recorder.states and recorder.truth), 60.0), logs()
+            assert spin_until(
+                executor,
+                lambda: not alive() or (recorder.frames and recorder.states and recorder.truth),
+                60.0,
+            ), logs()
             assert alive(), logs()
 
             # -- the mission ---------------------------------------------------------------
-            goal_child = Child([executable("helix_control", "goal"),
-                                "--position", *map(repr, FIG6_POSITION_M),
-                                "--approach", *map(repr, FIG6_APPROACH),
-                                "--wait", "--use-sim-time", "--timeout", "120",
-                                "--ros-args", "-r", "__ns:=/helix"], ros_env)
-            assert spin_until(executor, lambda: goal_child.poll() is not None or not alive(),
-                              150.0), logs()
+            goal_child = Child(
+                [
+                    executable("helix_control", "goal"),
+                    "--position",
+                    *map(repr, FIG6_POSITION_M),
+                    "--approach",
+                    *map(repr, FIG6_APPROACH),
+                    "--wait",
+                    "--use-sim-time",
+                    "--timeout",
+                    "120",
+                    "--ros-args",
+                    "-r",
+                    "__ns:=/helix",
+                ],
+                ros_env,
+            )
+            assert spin_until(
+                executor, lambda: goal_child.poll() is not None or not alive(), 150.0
+            ), logs()
             assert goal_child.poll() == 0, goal_child.output() + logs()
-            assert spin_until(executor, lambda: recorder.stage_held_for(HOLD, HOLD_FOR_S)
-                              or not alive(), 60.0), logs()
+            assert spin_until(
+                executor, lambda: recorder.stage_held_for(HOLD, HOLD_FOR_S) or not alive(), 60.0
+            ), logs()
             position_error_m, approach_error_rad = _true_errors(recorder.truth[-1][1])
             states = [msg for _, msg in recorder.states]
             start = next(_stamp(m) for m in states if m.stage_name == "ALIGN")
             first_hold = next(_stamp(m) for m in states if m.stage == HOLD)
             stages = [m.stage_name for m in states]
             changes = sum(a != b for a, b in zip(stages, stages[1:]))
-            report.append(f"mission: HOLD {first_hold - start:.2f} s (sim) after the goal, "
-                          f"{changes} stage changes; true errors after {HOLD_FOR_S:g} s of "
-                          f"HOLD: position {position_error_m * 1e6:.2f} um, approach "
-                          f"{math.degrees(approach_error_rad):.3f} deg")
+            report.append(
+                f"mission: HOLD {first_hold - start:.2f} s (sim) after the goal, "
+                f"{changes} stage changes; true errors after {HOLD_FOR_S:g} s of "
+                f"HOLD: position {position_error_m * 1e6:.2f} um, approach "
+                f"{math.degrees(approach_error_rad):.3f} deg"
+            )
             assert position_error_m < POSITION_TOLERANCE_M, report
             assert approach_error_rad < APPROACH_TOLERANCE_RAD, report
 
             # -- what the controller was fed -----------------------------------------------
             frame_stamps = np.array([_stamp(m) for _, m in recorder.frames])
             latencies = np.array([t - _stamp(m) for t, m in recorder.frames])
-            truth_stamps = {m.header.stamp.sec * 10**9 + m.header.stamp.nanosec
-                            for _, m in recorder.truth}
+            truth_stamps = {
+                m.header.stamp.sec * 10**9 + m.header.stamp.nanosec for _, m in recorder.truth
+            }
             assert np.all(np.diff(frame_stamps) > 0), "camera stamps increase"
             assert all(m.header.frame_id == "world" for _, m in recorder.frames)
             first_truth = min(truth_stamps)
-            shown = [m.header.stamp.sec * 10**9 + m.header.stamp.nanosec in truth_stamps
-                     for _, m in recorder.frames
-                     if m.header.stamp.sec * 10**9 + m.header.stamp.nanosec > first_truth]
+            shown = [
+                m.header.stamp.sec * 10**9 + m.header.stamp.nanosec in truth_stamps
+                for _, m in recorder.frames
+                if m.header.stamp.sec * 10**9 + m.header.stamp.nanosec > first_truth
+            ]
             assert np.mean(shown) > 0.95, "frames carry the stamps of true poses"
             span_s = frame_stamps[-1] - frame_stamps[0]
             receipts = np.array([t for t, _ in recorder.frames])
-            report.append(f"camera: {len(frame_stamps)} frames in {span_s:.1f} s (sim): "
-                          f"{(len(frame_stamps) - 1) / span_s:.1f} Hz received; latency at "
-                          f"the probe {latencies.min() * 1e3:.0f}/"
-                          f"{np.median(latencies) * 1e3:.0f}/{latencies.max() * 1e3:.0f} ms "
-                          "(min/median/max, sim time); longest gap between frames "
-                          f"{np.diff(receipts).max() * 1e3:.0f} ms")
+            report.append(
+                f"camera: {len(frame_stamps)} frames in {span_s:.1f} s (sim): "
+                f"{(len(frame_stamps) - 1) / span_s:.1f} Hz received; latency at "
+                f"the probe {latencies.min() * 1e3:.0f}/"
+                f"{np.median(latencies) * 1e3:.0f}/{latencies.max() * 1e3:.0f} ms "
+                "(min/median/max, sim time); longest gap between frames "
+                f"{np.diff(receipts).max() * 1e3:.0f} ms"
+            )
 
             # -- a camera outage -------------------------------------------------------------
             # Starts a little later in sim time, so the camera has the parameters by then.
             outage_start = node.get_clock().now().nanoseconds * 1e-9 + OUTAGE_LEAD_S
             frames_before, states_before = len(recorder.frames), len(recorder.states)
-            _set_camera(node, executor, outage_start_s=outage_start,
-                        outage_duration_s=OUTAGE_S)
-            assert spin_until(executor, lambda: any(
-                m.stage == FAULT for _, m in recorder.states[states_before:])
-                or not alive(), 30.0), logs()
-            fault_index = next(i for i, (_, m) in enumerate(recorder.states)
-                               if i >= states_before and m.stage == FAULT)
+            _set_camera(node, executor, outage_start_s=outage_start, outage_duration_s=OUTAGE_S)
+            assert spin_until(
+                executor,
+                lambda: (
+                    any(m.stage == FAULT for _, m in recorder.states[states_before:]) or not alive()
+                ),
+                30.0,
+            ), logs()
+            fault_index = next(
+                i
+                for i, (_, m) in enumerate(recorder.states)
+                if i >= states_before and m.stage == FAULT
+            )
             fault = recorder.states[fault_index][1]
             assert fault.fault_reason.startswith("stale pose"), fault.fault_reason
             assert "pose_timeout_s" in fault.fault_reason, fault.fault_reason  # sim-time one
             assert list(fault.rates_hz) == [0.0, 0.0, 0.0]
             last_receipt, last_frame = max(
                 ((t, m) for t, m in recorder.frames if t <= recorder.states[fault_index][0]),
-                key=lambda frame: frame[0])
+                key=lambda frame: frame[0],
+            )
             reaction_s = _stamp(fault) - last_receipt
             since_stamp_s = _stamp(fault) - _stamp(last_frame)
-            report.append(f"outage: last frame (stamped {_stamp(last_frame):.3f} s) received at "
-                          f"{last_receipt:.3f} s, FAULT '{fault.fault_reason}' at "
-                          f"{_stamp(fault):.3f} s: {reaction_s:.3f} s after the receipt, "
-                          f"{since_stamp_s:.3f} s after the stamp (pose_timeout_s "
-                          f"{POSE_TIMEOUT_S:g})")
+            report.append(
+                f"outage: last frame (stamped {_stamp(last_frame):.3f} s) received at "
+                f"{last_receipt:.3f} s, FAULT '{fault.fault_reason}' at "
+                f"{_stamp(fault):.3f} s: {reaction_s:.3f} s after the receipt, "
+                f"{since_stamp_s:.3f} s after the stamp (pose_timeout_s "
+                f"{POSE_TIMEOUT_S:g})"
+            )
             # Not early: the controller received the last frame after its stamp, so the FAULT
             # comes at least pose_timeout_s after that stamp (less a /clock step of the
             # controller's clock). The probe's own receipt is no bound here: a loaded probe
@@ -241,32 +298,44 @@ def test_fig6_mission_and_outage_behind_a_camera_like_localizer(ros_context, ros
             # probe's receipt, which can only be later than the controller's.
             assert since_stamp_s >= POSE_TIMEOUT_S - 0.02, report
             assert reaction_s <= POSE_TIMEOUT_S + WATCHDOG_PERIOD_S + FAULT_MARGIN_S, report
-            late = [m for _, m in recorder.frames[frames_before:]
-                    if outage_start <= _stamp(m) < outage_start + OUTAGE_S]
+            late = [
+                m
+                for _, m in recorder.frames[frames_before:]
+                if outage_start <= _stamp(m) < outage_start + OUTAGE_S
+            ]
             assert not late, "no frame is stamped inside the outage"
 
             # Zero rates from the FAULT on until the camera is back.
             fault_receipt = recorder.states[fault_index][0]
-            assert spin_until(executor, lambda: any(
-                _stamp(m) >= outage_start + OUTAGE_S for _, m in recorder.frames), 30.0), logs()
-            back, first_back = next((t, _stamp(m)) for t, m in recorder.frames
-                                    if _stamp(m) >= outage_start + OUTAGE_S)
+            assert spin_until(
+                executor,
+                lambda: any(_stamp(m) >= outage_start + OUTAGE_S for _, m in recorder.frames),
+                30.0,
+            ), logs()
+            back, first_back = next(
+                (t, _stamp(m)) for t, m in recorder.frames if _stamp(m) >= outage_start + OUTAGE_S
+            )
             during = [m.data for t, m in recorder.rates if fault_receipt <= t < back]
             assert during and all(list(d) == [0.0, 0.0, 0.0] for d in during)
 
             # -- recovery --------------------------------------------------------------------
-            assert spin_until(executor, lambda: recorder.stage_held_for(
-                HOLD, HOLD_FOR_S, after_s=back) or not alive(), 60.0), logs()
+            assert spin_until(
+                executor,
+                lambda: recorder.stage_held_for(HOLD, HOLD_FOR_S, after_s=back) or not alive(),
+                60.0,
+            ), logs()
             after = [m for _, m in recorder.states if _stamp(m) >= first_back]
             recovered = next(_stamp(m) for m in after if m.stage == HOLD)
             path = [m.stage_name for m in after if _stamp(m) <= recovered]
             path = [name for i, name in enumerate(path) if i == 0 or name != path[i - 1]]
             position_error_m, approach_error_rad = _true_errors(recorder.truth[-1][1])
-            report.append(f"recovery: first frame back stamped {first_back:.3f} s, "
-                          f"{' -> '.join(path)} in {recovered - first_back:.2f} s; "
-                          f"true errors position "
-                          f"{position_error_m * 1e6:.2f} um, approach "
-                          f"{math.degrees(approach_error_rad):.3f} deg")
+            report.append(
+                f"recovery: first frame back stamped {first_back:.3f} s, "
+                f"{' -> '.join(path)} in {recovered - first_back:.2f} s; "
+                f"true errors position "
+                f"{position_error_m * 1e6:.2f} um, approach "
+                f"{math.degrees(approach_error_rad):.3f} deg"
+            )
             assert position_error_m < POSITION_TOLERANCE_M, report
             assert approach_error_rad < APPROACH_TOLERANCE_RAD, report
     finally:

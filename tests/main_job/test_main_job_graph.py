@@ -26,7 +26,6 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-
 from bridge.rrd_contents import read_recording  # tests/bridge/rrd_contents.py
 
 pytestmark = [pytest.mark.ros, pytest.mark.graph]
@@ -59,8 +58,13 @@ def _gone(pid: int) -> bool:
 
 
 def _run_main_job(args, env, timeout_s=150):
-    return subprocess.run([sys.executable, str(MAIN_JOB), *args], env=env, text=True,
-                          capture_output=True, timeout=timeout_s)
+    return subprocess.run(
+        [sys.executable, str(MAIN_JOB), *args],
+        env=env,
+        text=True,
+        capture_output=True,
+        timeout=timeout_s,
+    )
 
 
 def _pids(output: str) -> dict:
@@ -70,8 +74,10 @@ def _pids(output: str) -> dict:
 
 def test_main_job_flies_fig6_like_the_headless_experiment(ros_env, ros_domain_id, tmp_path):
     out = tmp_path / "main_job"
-    result = _run_main_job(["--out", str(out), "--domain-id", str(ros_domain_id),
-                            "--timeout", "90", "--no-headless"], ros_env)
+    result = _run_main_job(
+        ["--out", str(out), "--domain-id", str(ros_domain_id), "--timeout", "90", "--no-headless"],
+        ros_env,
+    )
     assert result.returncode == 0, result.stdout[-3000:] + result.stderr[-3000:]
     # live progress without a TTY: one line per second, with stage, distance, heading error
     progress = [line for line in result.stdout.splitlines() if "s wall |" in line]
@@ -84,27 +90,34 @@ def test_main_job_flies_fig6_like_the_headless_experiment(ros_env, ros_domain_id
         assert _gone(pid), f"process {pid} is still running"
     assert summary["exit_codes"] == {"simulator": 0, "controller": 0, "rerun_bridge": 0}
 
-    headless = json.loads(subprocess.run(
-        [sys.executable, "-m", "helix_sim.experiment", "fig6", "--json"], env=ros_env,
-        text=True, capture_output=True, check=True, timeout=120).stdout)
+    headless = json.loads(
+        subprocess.run(
+            [sys.executable, "-m", "helix_experiments.experiment", "fig6", "--json"],
+            env=ros_env,
+            text=True,
+            capture_output=True,
+            check=True,
+            timeout=120,
+        ).stdout
+    )
     assert headless["final_position_error_m"] <= POSITION_TOLERANCE_M
     assert headless["final_heading_error_deg"] <= ANGLE_TOLERANCE_DEG
     assert summary["final_position_error_m"] <= REACQUIRE_FACTOR * POSITION_TOLERANCE_M
     assert summary["final_heading_error_deg"] <= REACQUIRE_FACTOR * ANGLE_TOLERANCE_DEG
-    assert summary["total_time_s"] == pytest.approx(headless["total_time_s"],
-                                                    rel=RELATIVE_MARGIN)
+    assert summary["total_time_s"] == pytest.approx(headless["total_time_s"], rel=RELATIVE_MARGIN)
     assert summary["effort"] == pytest.approx(headless["effort"], rel=RELATIVE_MARGIN)
     assert set(summary["stage_times_s"]) == set(headless["stage_times_s"])
     for stage, seconds in headless["stage_times_s"].items():
-        assert summary["stage_times_s"][stage] == pytest.approx(seconds, rel=RELATIVE_MARGIN,
-                                                                abs=0.1)
+        assert summary["stage_times_s"][stage] == pytest.approx(
+            seconds, rel=RELATIVE_MARGIN, abs=0.1
+        )
 
     recording = Path(summary["recording"])
     assert recording == out / "helix_fig6.rrd"
     rec = read_recording(recording)
     assert rec.has_footer and rec.blueprints == 2  # default + framed on the goal
     stages = [c["TextLog:text"][0].split()[0] for _, c in rec.rows["log/stage"]]
-    assert stages[stages.index("ALIGN"):] == ["ALIGN", "SWIM", "ORIENT", "HOLD"]
+    assert stages[stages.index("ALIGN") :] == ["ALIGN", "SWIM", "ORIENT", "HOLD"]
     _, translations = rec.series("world/robot", "Transform3D:translation")
     final = np.array(translations[-1][0])
     goal = np.array(summary["goal_position_m"])
@@ -116,13 +129,26 @@ def test_main_job_flies_fig6_like_the_headless_experiment(ros_env, ros_domain_id
 
 def test_main_job_stops_everything_on_ctrl_c(ros_env, ros_domain_id, tmp_path):
     out = tmp_path / "interrupted"
-    job = subprocess.Popen([sys.executable, str(MAIN_JOB), "--out", str(out), "--domain-id",
-                            str(ros_domain_id), "--no-headless"], env=ros_env, text=True,
-                           stdout=subprocess.PIPE, stderr=subprocess.STDOUT,
-                           start_new_session=True)
+    job = subprocess.Popen(
+        [
+            sys.executable,
+            str(MAIN_JOB),
+            "--out",
+            str(out),
+            "--domain-id",
+            str(ros_domain_id),
+            "--no-headless",
+        ],
+        env=ros_env,
+        text=True,
+        stdout=subprocess.PIPE,
+        stderr=subprocess.STDOUT,
+        start_new_session=True,
+    )
     lines: list[str] = []
-    reader = threading.Thread(target=lambda: lines.extend(l.rstrip() for l in job.stdout),
-                              daemon=True)
+    reader = threading.Thread(
+        target=lambda: lines.extend(line.rstrip() for line in job.stdout), daemon=True
+    )
     reader.start()
     try:
         deadline = time.monotonic() + 90
@@ -150,9 +176,22 @@ def test_main_job_fails_with_the_reason(ros_env, ros_domain_id, tmp_path):
     assert result.returncode == 2 and "no_such_parameter" in result.stderr
     assert "processes:" not in result.stdout  # nothing was started
     # a goal outside the controller's workspace box: rejected, reported, everything stopped
-    result = _run_main_job(["--out", str(tmp_path / "rejected"), "--domain-id",
-                            str(ros_domain_id), "--position", "0.2", "0", "0",
-                            "--timeout", "60", "--no-headless"], ros_env)
+    result = _run_main_job(
+        [
+            "--out",
+            str(tmp_path / "rejected"),
+            "--domain-id",
+            str(ros_domain_id),
+            "--position",
+            "0.2",
+            "0",
+            "0",
+            "--timeout",
+            "60",
+            "--no-headless",
+        ],
+        ros_env,
+    )
     assert result.returncode == 1, result.stdout + result.stderr
     assert "rejected the goal" in result.stderr and "workspace" in result.stderr
     for pid in _pids(result.stdout).values():

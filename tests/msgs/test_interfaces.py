@@ -8,7 +8,7 @@ import sys
 
 import pytest
 
-from support.ros import ros_available_reason, spin_until
+from support.ros import spin_until
 
 pytestmark = pytest.mark.ros
 
@@ -49,8 +49,14 @@ def test_controller_state_fields_and_stage_constants():
         "rates_hz": "double[3]",
         "fault_reason": "string",
     }
-    stages = [ControllerState.IDLE, ControllerState.ALIGN, ControllerState.SWIM,
-              ControllerState.ORIENT, ControllerState.HOLD, ControllerState.FAULT]
+    stages = [
+        ControllerState.IDLE,
+        ControllerState.ALIGN,
+        ControllerState.SWIM,
+        ControllerState.ORIENT,
+        ControllerState.HOLD,
+        ControllerState.FAULT,
+    ]
     assert stages == [0, 1, 2, 3, 4, 5]
 
 
@@ -58,9 +64,13 @@ def test_reset_pose_service_fields():
     from helix_msgs.srv import ResetPose
 
     assert ResetPose.Request.get_fields_and_field_types() == {
-        "use_initial_pose": "boolean", "pose": "geometry_msgs/Pose"}
+        "use_initial_pose": "boolean",
+        "pose": "geometry_msgs/Pose",
+    }
     assert ResetPose.Response.get_fields_and_field_types() == {
-        "success": "boolean", "message": "string"}
+        "success": "boolean",
+        "message": "string",
+    }
 
 
 def test_messages_cross_processes_intact(ros_context, ros_env):
@@ -77,13 +87,19 @@ def test_messages_cross_processes_intact(ros_context, ros_env):
     received: dict[str, object] = {}
     node = rclpy.create_node("sample_listener", context=ros_context)
     node.create_subscription(Goal, "goal", lambda m: received.setdefault("goal", m), LATCHED)
-    node.create_subscription(ControllerState, "controller_state",
-                             lambda m: received.setdefault("state", m), LATCHED)
+    node.create_subscription(
+        ControllerState, "controller_state", lambda m: received.setdefault("state", m), LATCHED
+    )
     executor = SingleThreadedExecutor(context=ros_context)
     executor.add_node(node)
     ros_env["PYTHONPATH"] = f"{HERE}:{ros_env.get('PYTHONPATH', '')}"
-    child = subprocess.Popen([sys.executable, str(HERE / "publish_samples.py")], env=ros_env,
-                             stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
+    child = subprocess.Popen(
+        [sys.executable, str(HERE / "publish_samples.py")],
+        env=ros_env,
+        stdout=subprocess.PIPE,
+        stderr=subprocess.STDOUT,
+        text=True,
+    )
     try:
         arrived = spin_until(executor, lambda: len(received) == 2, timeout_s=30.0)
     finally:

@@ -21,20 +21,25 @@ from support.processes import Child, executable, running
 
 pytestmark = [
     pytest.mark.native,
-    pytest.mark.skipif(shutil.which("ros2") is None,
-                       reason="the ros2 command is not on PATH (PyPI route has no ros2cli); "
-                              "these run on a native ROS 2 Jazzy install or in the Docker image"),
+    pytest.mark.skipif(
+        shutil.which("ros2") is None,
+        reason="the ros2 command is not on PATH (PyPI route has no ros2cli); "
+        "these run on a native ROS 2 Jazzy install or in the Docker image",
+    ),
 ]
 
-GOAL_YAML = ("{header: {frame_id: world}, position: {x: -0.010, y: -0.015, z: 0.020}, "
-             "approach: {x: 0.444, y: 0.778, z: -0.444}}")
+GOAL_YAML = (
+    "{header: {frame_id: world}, position: {x: -0.010, y: -0.015, z: 0.020}, "
+    "approach: {x: 0.444, y: 0.778, z: -0.444}}"
+)
 COMMAND_TIMEOUT_S = 60.0
 
 
 def ros2(*args: str, env: dict, timeout_s: float = COMMAND_TIMEOUT_S):
     """Run ``ros2 ARGS``; return the completed process (output as text)."""
-    return subprocess.run(["ros2", *args], env=env, capture_output=True, text=True,
-                          timeout=timeout_s)
+    return subprocess.run(
+        ["ros2", *args], env=env, capture_output=True, text=True, timeout=timeout_s
+    )
 
 
 @pytest.fixture
@@ -58,10 +63,15 @@ def _logs(children) -> str:
     return "\n".join(f"--- {child.command[0]}\n{child.output()[-2000:]}" for child in children)
 
 
-@pytest.mark.parametrize("package, expected", [
-    ("helix_sim", {"simulator", "camera_standin", "open_loop", "experiment", "paper_figures"}),
-    ("helix_control", {"controller", "goal", "rerun_bridge"}),
-])
+@pytest.mark.parametrize(
+    "package, expected",
+    [
+        ("helix_sim", {"simulator", "camera_standin", "open_loop"}),
+        ("helix_experiments", {"experiment", "paper_figures"}),
+        ("helix_rerun", {"rerun_bridge"}),
+        ("helix_control", {"controller", "goal"}),
+    ],
+)
 def test_pkg_executables_lists_the_nodes_and_commands(native_env, package, expected):
     result = ros2("pkg", "executables", package, env=native_env)
     assert result.returncode == 0, result.stderr
@@ -78,11 +88,18 @@ def test_ros2_run_finds_the_goal_command(native_env):
 def test_interface_show_goal_lists_its_fields(native_env):
     result = ros2("interface", "show", "helix_msgs/msg/Goal", env=native_env)
     assert result.returncode == 0, result.stderr
-    top_level = {line.split("#")[0].strip() for line in result.stdout.splitlines()
-                 if line and not line[0].isspace() and not line.startswith("#")}
-    assert {"std_msgs/Header header", "geometry_msgs/Point position",
-            "geometry_msgs/Vector3 approach", "float64 position_tolerance_m",
-            "float64 angle_tolerance_rad"} <= top_level, result.stdout
+    top_level = {
+        line.split("#")[0].strip()
+        for line in result.stdout.splitlines()
+        if line and not line[0].isspace() and not line.startswith("#")
+    }
+    assert {
+        "std_msgs/Header header",
+        "geometry_msgs/Point position",
+        "geometry_msgs/Vector3 approach",
+        "float64 position_tolerance_m",
+        "float64 angle_tolerance_rad",
+    } <= top_level, result.stdout
 
 
 def _echo_rates(env):
@@ -96,13 +113,29 @@ def _echo_rates(env):
 
 def test_goal_by_topic_pub_then_rates_by_topic_echo(native_env):
     simulator = [executable("helix_sim", "simulator"), "--ros-args", "-r", "__ns:=/helix"]
-    controller = [executable("helix_control", "controller"), "--ros-args", "-r", "__ns:=/helix",
-                  "-p", "use_sim_time:=true"]
+    controller = [
+        executable("helix_control", "controller"),
+        "--ros-args",
+        "-r",
+        "__ns:=/helix",
+        "-p",
+        "use_sim_time:=true",
+    ]
     with running(simulator, controller, env=native_env) as children:
         # The goal subscription is latched (transient local): the publisher must offer it.
-        pub = ros2("topic", "pub", "--once", "--qos-durability", "transient_local",
-                   "--qos-reliability", "reliable", "/helix/goal", "helix_msgs/msg/Goal",
-                   GOAL_YAML, env=native_env)
+        pub = ros2(
+            "topic",
+            "pub",
+            "--once",
+            "--qos-durability",
+            "transient_local",
+            "--qos-reliability",
+            "reliable",
+            "/helix/goal",
+            "helix_msgs/msg/Goal",
+            GOAL_YAML,
+            env=native_env,
+        )
         assert pub.returncode == 0, pub.stdout + pub.stderr + _logs(children)
         # The first rates after a goal are zero (the next pose starts the mission); the
         # mission then turns and swims for about 11 s of sim time.
@@ -121,6 +154,7 @@ def test_goal_by_topic_pub_then_rates_by_topic_echo(native_env):
 def test_launch_file_starts_the_graph(native_env):
     launch = Child(["ros2", "launch", "helix_control", "helix_graph.launch.py"], native_env)
     try:
+
         def listed():
             result = ros2("node", "list", env=native_env, timeout_s=30.0)
             names = set(result.stdout.split())

@@ -13,24 +13,22 @@ pytestmark = pytest.mark.ros
 
 rclpy = pytest.importorskip("rclpy")
 from geometry_msgs.msg import PoseStamped  # noqa: E402
-from helix_msgs.msg import ControllerState  # noqa: E402
-from helix_msgs.msg import Goal as GoalMsg  # noqa: E402
 from rclpy.parameter import Parameter  # noqa: E402
 from rosgraph_msgs.msg import Clock  # noqa: E402
 from std_msgs.msg import Float64MultiArray  # noqa: E402
 from std_srvs.srv import Trigger  # noqa: E402
 
-from support.probe import Probe, spinning  # noqa: E402
-from support.ros import spin_until  # noqa: E402
-
-from helix_control.conversions import (goal_to_msg, pose_to_msg, rates_from_msg,  # noqa: E402
-                                       s_to_stamp)
+from helix_control.conversions import goal_to_msg  # noqa: E402
 from helix_control.geometry import heading_error_rad  # noqa: E402
 from helix_control.mission import Goal, Stage  # noqa: E402
-from helix_control.qos import (CLOCK_QOS, GOAL_POSE_QOS, GOAL_QOS, POSE_QOS,  # noqa: E402
-                               RATES_QOS, STATE_QOS)
+from helix_msgs.msg import ControllerState  # noqa: E402
+from helix_msgs.msg import Goal as GoalMsg  # noqa: E402
+from helix_ros.messages import pose_to_msg, rates_from_msg, s_to_stamp  # noqa: E402
+from helix_ros.qos import CLOCK_QOS, GOAL_POSE_QOS, GOAL_QOS, POSE_QOS, RATES_QOS, STATE_QOS  # noqa: E402
 from helix_sim.params import SimConfig  # noqa: E402
 from helix_sim.plant import Plant  # noqa: E402
+from support.probe import Probe, spinning  # noqa: E402
+from support.ros import spin_until  # noqa: E402
 
 IDENTITY = (0.0, 0.0, 0.0, 1.0)
 FIG6_GOAL = Goal((-0.010, -0.015, 0.020), (4 / 9, 7 / 9, -4 / 9))
@@ -38,8 +36,11 @@ FIG6_GOAL = Goal((-0.010, -0.015, 0.020), (4 / 9, 7 / 9, -4 / 9))
 
 def _controller(context, **overrides):
     from helix_control.controller_node import ControllerNode
-    return ControllerNode(context=context, parameter_overrides=[
-        Parameter(name, value=value) for name, value in overrides.items()])
+
+    return ControllerNode(
+        context=context,
+        parameter_overrides=[Parameter(name, value=value) for name, value in overrides.items()],
+    )
 
 
 class Rig:
@@ -55,13 +56,17 @@ class Rig:
         self.t_s = 1.0
         self.position = np.zeros(3)
         self.orientation = np.array(IDENTITY)
-        assert spin_until(executor, lambda: (self.pose_pub.get_subscription_count() > 0
-                                             and self.goal_pub.get_subscription_count() > 0
-                                             and self.goal_pose_pub.get_subscription_count() > 0
-                                             and probe.count_publishers(
-                                                 "/helix/controller_state") > 0
-                                             and probe.count_publishers(
-                                                 "/helix/flagella_rates") > 0), 10.0)
+        assert spin_until(
+            executor,
+            lambda: (
+                self.pose_pub.get_subscription_count() > 0
+                and self.goal_pub.get_subscription_count() > 0
+                and self.goal_pose_pub.get_subscription_count() > 0
+                and probe.count_publishers("/helix/controller_state") > 0
+                and probe.count_publishers("/helix/flagella_rates") > 0
+            ),
+            10.0,
+        )
 
     def spin_until(self, predicate, timeout_s=5.0) -> bool:
         return spin_until(self.executor, predicate, timeout_s)
@@ -73,8 +78,10 @@ class Rig:
             self.t_s += 0.01
             stamp_s = self.t_s
         msg.header.stamp = s_to_stamp(stamp_s)
-        msg.pose = pose_to_msg(self.position if position is None else position,
-                               self.orientation if orientation is None else orientation)
+        msg.pose = pose_to_msg(
+            self.position if position is None else position,
+            self.orientation if orientation is None else orientation,
+        )
         return msg
 
     def send(self, publisher, msg):
@@ -82,14 +89,18 @@ class Rig:
         its rates); return that state."""
         states, rates = len(self.states), len(self.rates)
         if isinstance(msg, PoseStamped) and publisher is self.pose_pub:
+
             def answers(state):
                 if state.stage != Stage.FAULT:
                     return state.header.stamp == msg.header.stamp
                 return state.fault_reason.startswith("bad pose")
         else:
+
             def answers(state):
                 return (state.stage == Stage.ALIGN and state.law == "none") or (
-                    state.stage == Stage.FAULT and state.fault_reason.startswith("goal rejected"))
+                    state.stage == Stage.FAULT and state.fault_reason.startswith("goal rejected")
+                )
+
         publisher.publish(msg)
         found = []
 
@@ -120,10 +131,18 @@ def rig(ros_context):
         yield Rig(executor, probe, controller)
 
 
-@pytest.mark.parametrize("goal_position", [
-    (0.0, 0.01, 0.0), (0.0, -0.01, 0.0), (0.0, 0.0, 0.01), (0.0, 0.0, -0.01),
-    (-0.01, 0.002, 0.001), (-0.010, -0.015, 0.020),
-], ids=["left", "right", "up", "down", "behind", "fig6"])
+@pytest.mark.parametrize(
+    "goal_position",
+    [
+        (0.0, 0.01, 0.0),
+        (0.0, -0.01, 0.0),
+        (0.0, 0.0, 0.01),
+        (0.0, 0.0, -0.01),
+        (-0.01, 0.002, 0.001),
+        (-0.010, -0.015, 0.020),
+    ],
+    ids=["left", "right", "up", "down", "behind", "fig6"],
+)
 def test_rates_turn_the_nose_toward_the_goal(rig, goal_position):
     rig.pose()
     state = rig.goal(Goal(goal_position, (1.0, 0.0, 0.0)))
@@ -221,8 +240,10 @@ BAD_GOALS = {
     "nan-position": (_bad_goal(**{"position.x": math.nan}), "goal position is not finite"),
     "inf-position": (_bad_goal(**{"position.z": math.inf}), "goal position is not finite"),
     "nan-approach": (_bad_goal(**{"approach.y": math.nan}), "goal approach is not finite"),
-    "zero-approach": (_bad_goal(**{"approach.x": 0.0, "approach.y": 0.0, "approach.z": 0.0}),
-                      "approach vector is zero"),
+    "zero-approach": (
+        _bad_goal(**{"approach.x": 0.0, "approach.y": 0.0, "approach.z": 0.0}),
+        "approach vector is zero",
+    ),
     "wrong-frame": (_bad_goal(**{"header.frame_id": "map"}), "frame 'map' is not the world"),
     "outside-workspace": (_bad_goal(**{"position.x": 0.5}), "outside the workspace"),
     "negative-tolerance": (_bad_goal(position_tolerance_m=-1.0), "position_tolerance_m"),
@@ -289,8 +310,9 @@ def test_watchdog_faults_on_stale_pose_and_recovers(ros_context):
 
 
 def test_sim_time_watchdog_and_wall_clock_fallback(ros_context):
-    controller = _controller(ros_context, use_sim_time=True, pose_timeout_s=0.2,
-                             wall_pose_timeout_s=0.5)
+    controller = _controller(
+        ros_context, use_sim_time=True, pose_timeout_s=0.2, wall_pose_timeout_s=0.5
+    )
     probe = Probe(ros_context)
     clock_pub = probe.publisher(Clock, "/clock", CLOCK_QOS)
     with spinning(ros_context, controller, probe) as executor:
@@ -321,20 +343,23 @@ def test_sim_time_watchdog_and_wall_clock_fallback(ros_context):
         assert rig.pose(stamp_s=sim_s[0]).stage == Stage.ALIGN
 
 
-@pytest.mark.parametrize("name, value, reason", [
-    ("law", "pid", "law must be one of"),
-    ("mode", 3, "must be a string"),
-    ("p_gain", -1.0, "p_gain must be in"),
-    ("p_gain", math.nan, "finite"),
-    ("align_threshold_rad", 2.0, "align_threshold_rad must be in"),
-    ("realign_angle_rad", 0.1, "realign_angle_rad must exceed align_threshold_rad"),
-    ("omega_max_hz", "fast", "must be a number"),
-    ("pose_timeout_s", 0.0, "pose_timeout_s must be > 0"),
-    ("wall_pose_timeout_s", -1.0, ">= 0"),
-    ("workspace_min_m", [0.0, 0.0, 1.0], "must be below workspace_max_m"),
-    ("workspace_max_m", [1.0, 1.0], "3 values"),
-    ("world_frame", "", "world_frame must not be empty"),
-])
+@pytest.mark.parametrize(
+    "name, value, reason",
+    [
+        ("law", "pid", "law must be one of"),
+        ("mode", 3, "must be a string"),
+        ("p_gain", -1.0, "p_gain must be in"),
+        ("p_gain", math.nan, "finite"),
+        ("align_threshold_rad", 2.0, "align_threshold_rad must be in"),
+        ("realign_angle_rad", 0.1, "realign_angle_rad must exceed align_threshold_rad"),
+        ("omega_max_hz", "fast", "must be a number"),
+        ("pose_timeout_s", 0.0, "pose_timeout_s must be > 0"),
+        ("wall_pose_timeout_s", -1.0, ">= 0"),
+        ("workspace_min_m", [0.0, 0.0, 1.0], "must be below workspace_max_m"),
+        ("workspace_max_m", [1.0, 1.0], "3 values"),
+        ("world_frame", "", "world_frame must not be empty"),
+    ],
+)
 def test_invalid_parameters_are_refused_with_a_reason(ros_context, name, value, reason):
     controller = _controller(ros_context)
     try:
@@ -350,9 +375,13 @@ def test_invalid_parameters_are_refused_with_a_reason(ros_context, name, value, 
 def test_valid_parameter_changes_reach_the_mission(ros_context):
     controller = _controller(ros_context)
     try:
-        results = controller.set_parameters([Parameter("law", value="p"),
-                                             Parameter("p_gain", value=80),
-                                             Parameter("pose_timeout_s", value=0.5)])
+        results = controller.set_parameters(
+            [
+                Parameter("law", value="p"),
+                Parameter("p_gain", value=80),
+                Parameter("pose_timeout_s", value=0.5),
+            ]
+        )
         assert all(r.successful for r in results)
         assert controller.mission.params.law == "p"
         assert controller.mission.params.p_gain == 80.0
@@ -361,12 +390,13 @@ def test_valid_parameter_changes_reach_the_mission(ros_context):
 
 
 def test_shipped_yaml_loads(ros_context):
+    from helix_control.controller_node import ControllerNode
     from support.nodes_doc import CONTROLLER_YAML
 
-    from helix_control.controller_node import ControllerNode
-
-    controller = ControllerNode(context=ros_context, cli_args=[
-        "--ros-args", "--params-file", str(CONTROLLER_YAML), "-p", "law:=fuzzy_pi"])
+    controller = ControllerNode(
+        context=ros_context,
+        cli_args=["--ros-args", "--params-file", str(CONTROLLER_YAML), "-p", "law:=fuzzy_pi"],
+    )
     try:
         assert controller.mission.params.law == "fuzzy_pi"
         assert controller.mission.params.position_tolerance_m == 5e-6

@@ -16,12 +16,11 @@ from rclpy.node import Node  # noqa: E402
 from rclpy.parameter import Parameter  # noqa: E402
 from std_msgs.msg import Float64MultiArray, Int32  # noqa: E402
 
+from helix_ros.dedicated_subscription import DedicatedSubscription  # noqa: E402
+from helix_ros.messages import pose_to_msg, rates_from_msg, s_to_stamp  # noqa: E402
+from helix_ros.qos import POSE_QOS, RATES_QOS  # noqa: E402
 from support.probe import Probe, spinning  # noqa: E402
 from support.ros import spin_until  # noqa: E402
-
-from helix_control.conversions import pose_to_msg, rates_from_msg, s_to_stamp  # noqa: E402
-from helix_control.dedicated_subscription import DedicatedSubscription  # noqa: E402
-from helix_control.qos import POSE_QOS, RATES_QOS  # noqa: E402
 
 QOS = 10
 
@@ -101,6 +100,7 @@ def test_stop_and_shutdown_end_the_thread(ros_context):
 
 def _pose(t_s: float):
     from geometry_msgs.msg import PoseStamped
+
     msg = PoseStamped()
     msg.header.frame_id = "world"
     msg.header.stamp = s_to_stamp(t_s)
@@ -110,8 +110,10 @@ def _pose(t_s: float):
 
 def test_wall_time_controller_answers_poses_without_being_spun(ros_context):
     from geometry_msgs.msg import PoseStamped
+
     from helix_control.controller_node import ControllerNode
-    controller = ControllerNode(context=ros_context)   # never added to an executor
+
+    controller = ControllerNode(context=ros_context)  # never added to an executor
     probe = Probe(ros_context)
     rates = probe.listen(Float64MultiArray, "flagella_rates", RATES_QOS)
     pose_pub = probe.publisher(PoseStamped, "pose", POSE_QOS)
@@ -131,8 +133,10 @@ def test_wall_time_controller_answers_poses_without_being_spun(ros_context):
 
 def test_sim_time_controller_keeps_the_pose_on_the_executor(ros_context):
     from helix_control.controller_node import ControllerNode
-    controller = ControllerNode(context=ros_context,
-                                parameter_overrides=[Parameter("use_sim_time", value=True)])
+
+    controller = ControllerNode(
+        context=ros_context, parameter_overrides=[Parameter("use_sim_time", value=True)]
+    )
     try:
         assert controller._pose_thread is None
         assert "/helix/pose" in {sub.topic_name for sub in controller.subscriptions}

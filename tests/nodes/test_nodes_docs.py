@@ -20,8 +20,10 @@ def test_parameter_tables_and_yaml_files_are_generated_from_the_specs():
 def test_every_parameter_is_in_the_yaml_files():
     pytest.importorskip("rclpy")
     yaml = pytest.importorskip("yaml")
-    for path, specs in ((nodes_doc.SIM_YAML, nodes_doc.simulator_specs()),
-                        (nodes_doc.CONTROLLER_YAML, nodes_doc.controller_specs())):
+    for path, specs in (
+        (nodes_doc.SIM_YAML, nodes_doc.simulator_specs()),
+        (nodes_doc.CONTROLLER_YAML, nodes_doc.controller_specs()),
+    ):
         loaded = yaml.safe_load(path.read_text())["/**"]["ros__parameters"]
         assert list(loaded) == [spec.name for spec in specs]
 
@@ -38,16 +40,18 @@ def _set_fields(msg, values: dict):
 @pytest.mark.ros
 def test_documented_ros2_topic_pub_line_gives_the_fig6_goal(ros_context):
     yaml = pytest.importorskip("yaml")
-    from helix_msgs.msg import Goal as GoalMsg
     from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
 
+    from helix_control.controller_node import ControllerNode
+    from helix_msgs.msg import Goal as GoalMsg
     from support.probe import Probe, spinning
     from support.ros import spin_until
 
-    from helix_control.controller_node import ControllerNode
-
-    line = next(l for l in nodes_doc.DOC.read_text().splitlines()
-                if l.startswith("ros2 topic pub --once"))
+    line = next(
+        text
+        for text in nodes_doc.DOC.read_text().splitlines()
+        if text.startswith("ros2 topic pub --once")
+    )
     words = shlex.split(line)
     options = dict(re.findall(r"--(qos-\w+) (\w+)", line))
     topic, type_name, values = words[-3:]
@@ -56,8 +60,11 @@ def test_documented_ros2_topic_pub_line_gives_the_fig6_goal(ros_context):
     msg = GoalMsg()
     _set_fields(msg, yaml.safe_load(values))
     # What `ros2 topic pub` makes of those options: system default plus the two overrides.
-    qos = QoSProfile(depth=10, durability=DurabilityPolicy.TRANSIENT_LOCAL,
-                     reliability=ReliabilityPolicy.RELIABLE)
+    qos = QoSProfile(
+        depth=10,
+        durability=DurabilityPolicy.TRANSIENT_LOCAL,
+        reliability=ReliabilityPolicy.RELIABLE,
+    )
     controller = ControllerNode(context=ros_context)
     probe = Probe(ros_context, namespace="/")
     publisher = probe.create_publisher(GoalMsg, topic, qos)

@@ -17,7 +17,7 @@ pytest.importorskip("rclpy")
 _CHILD = textwrap.dedent("""
     import sys
     from rclpy.node import Node
-    from helix_control.node_main import run_node
+    from helix_ros.node_main import run_node
 
     SHUT_DOWN_FIRST = sys.argv[1] == "shutdown"
 
@@ -37,8 +37,9 @@ _CHILD = textwrap.dedent("""
 
 
 def _run(case: str, env) -> subprocess.CompletedProcess:
-    return subprocess.run([sys.executable, "-c", _CHILD, case], env=env, text=True,
-                          capture_output=True, timeout=60)
+    return subprocess.run(
+        [sys.executable, "-c", _CHILD, case], env=env, text=True, capture_output=True, timeout=60
+    )
 
 
 def test_runtime_error_after_shutdown_is_a_normal_stop(ros_env):

@@ -16,21 +16,23 @@ from rclpy.parameter import Parameter  # noqa: E402
 from rosgraph_msgs.msg import Clock  # noqa: E402
 from std_msgs.msg import Float64MultiArray  # noqa: E402
 
-from support.probe import Probe, spinning  # noqa: E402
-from support.ros import spin_until  # noqa: E402
-
-from helix_control.conversions import pose_from_msg, rates_to_msg, stamp_to_s  # noqa: E402
-from helix_control.qos import CLOCK_QOS, POSE_QOS, RATES_QOS  # noqa: E402
+from helix_ros.messages import pose_from_msg, rates_to_msg, stamp_to_s  # noqa: E402
+from helix_ros.qos import CLOCK_QOS, POSE_QOS, RATES_QOS  # noqa: E402
 from helix_sim.params import SimConfig  # noqa: E402
 from helix_sim.plant import Plant  # noqa: E402
+from support.probe import Probe, spinning  # noqa: E402
+from support.ros import spin_until  # noqa: E402
 
 
 def _simulator(context, **overrides):
     from helix_sim.simulator_node import SimulatorNode
+
     overrides.setdefault("real_time_factor", 4.0)
     overrides.setdefault("tick_rate_hz", 250.0)
-    return SimulatorNode(context=context, parameter_overrides=[
-        Parameter(name, value=value) for name, value in overrides.items()])
+    return SimulatorNode(
+        context=context,
+        parameter_overrides=[Parameter(name, value=value) for name, value in overrides.items()],
+    )
 
 
 def _position(msg) -> np.ndarray:
@@ -78,12 +80,16 @@ def test_rates_move_the_pose_exactly_as_the_plant_says(ros_context):
     assert_allclose(steps, 0.01, atol=1e-6)
 
 
-@pytest.mark.parametrize("bad", [
-    [math.nan, 1.0, 1.0],
-    [1.0, math.inf, 1.0],
-    [10.0, 10.0],
-    [10.0, 10.0, 10.0, 10.0],
-], ids=["nan", "inf", "two-values", "four-values"])
+@pytest.mark.parametrize(
+    "bad",
+    [
+        [math.nan, 1.0, 1.0],
+        [1.0, math.inf, 1.0],
+        [10.0, 10.0],
+        [10.0, 10.0, 10.0, 10.0],
+    ],
+    ids=["nan", "inf", "two-values", "four-values"],
+)
 def test_bad_rates_stop_the_helices_and_good_rates_restart_them(ros_context, bad):
     sim = _simulator(ros_context, rates_timeout_s=0.0)
     probe = Probe(ros_context)
@@ -157,8 +163,7 @@ def test_no_truth_topic_traffic_without_noise(ros_context):
 
 def test_reset_service(ros_context):
     from helix_msgs.srv import ResetPose
-
-    from helix_control.conversions import pose_to_msg
+    from helix_ros.messages import pose_to_msg
 
     sim = _simulator(ros_context, rates_timeout_s=0.0)
     probe = Probe(ros_context)
@@ -185,8 +190,10 @@ def test_reset_service(ros_context):
         assert_allclose(abs(pose_from_msg(poses[-1].pose)[1] @ q), 1.0, atol=1e-12)
         stamps = [stamp_to_s(p.header.stamp) for p in poses]
         assert all(b > a for a, b in zip(stamps, stamps[1:])), "sim time never goes back"
-        for bad in (pose_to_msg([math.nan, 0, 0], [0, 0, 0, 1]),
-                    pose_to_msg([0, 0, 0], [0, 0, 0, 0])):
+        for bad in (
+            pose_to_msg([math.nan, 0, 0], [0, 0, 0, 1]),
+            pose_to_msg([0, 0, 0], [0, 0, 0, 0]),
+        ):
             response = call(ResetPose.Request(use_initial_pose=False, pose=bad))
             assert not response.success and "refused" in response.message
         response = call(ResetPose.Request(use_initial_pose=True))
@@ -196,21 +203,24 @@ def test_reset_service(ros_context):
         assert_allclose(_position(poses[-1]), 0.0, atol=1e-15)
 
 
-@pytest.mark.parametrize("name, value, reason", [
-    ("pose_rate_hz", -1.0, "pose_rate_hz must be > 0"),
-    ("pose_rate_hz", math.nan, "finite"),
-    ("pose_rate_hz", 5000.0, "must not exceed integration_rate_hz"),
-    ("real_time_factor", "fast", "must be a number"),
-    ("flow_mps", [0.0, 1.0], "3 values"),
-    ("flow_mps", [0.0, math.inf, 0.0], "finite"),
-    ("thrust_efficiency", [1.0, -1.0, 1.0], ">= 0"),
-    ("model", "quantum", "model must be one of"),
-    ("seed", -3, "seed"),
-    ("seed", 1.5, "integer"),
-    ("printed_yaw_sign", 1, "true or false"),
-    ("initial_orientation_xyzw", [0.0, 0.0, 0.0, 0.0], "non-zero"),
-    ("world_frame", " ", "world_frame"),
-])
+@pytest.mark.parametrize(
+    "name, value, reason",
+    [
+        ("pose_rate_hz", -1.0, "pose_rate_hz must be > 0"),
+        ("pose_rate_hz", math.nan, "finite"),
+        ("pose_rate_hz", 5000.0, "must not exceed integration_rate_hz"),
+        ("real_time_factor", "fast", "must be a number"),
+        ("flow_mps", [0.0, 1.0], "3 values"),
+        ("flow_mps", [0.0, math.inf, 0.0], "finite"),
+        ("thrust_efficiency", [1.0, -1.0, 1.0], ">= 0"),
+        ("model", "quantum", "model must be one of"),
+        ("seed", -3, "seed"),
+        ("seed", 1.5, "integer"),
+        ("printed_yaw_sign", 1, "true or false"),
+        ("initial_orientation_xyzw", [0.0, 0.0, 0.0, 0.0], "non-zero"),
+        ("world_frame", " ", "world_frame"),
+    ],
+)
 def test_invalid_parameters_are_refused_with_a_reason(ros_context, name, value, reason):
     sim = _simulator(ros_context)
     try:
@@ -226,8 +236,9 @@ def test_invalid_parameters_are_refused_with_a_reason(ros_context, name, value, 
 def test_valid_parameter_changes_apply(ros_context):
     sim = _simulator(ros_context)
     try:
-        results = sim.set_parameters([Parameter("c1", value=0.03),
-                                      Parameter("flow_mps", value=[0.0, 1e-6, 0.0])])
+        results = sim.set_parameters(
+            [Parameter("c1", value=0.03), Parameter("flow_mps", value=[0.0, 1e-6, 0.0])]
+        )
         assert all(r.successful for r in results)
         assert sim.plant.config.plant.c1 == 0.03
         assert sim.plant.config.disturbance.flow_mps == (0.0, 1e-6, 0.0)
@@ -238,13 +249,21 @@ def test_valid_parameter_changes_apply(ros_context):
 
 
 def test_shipped_yaml_loads_and_remaps_apply(ros_context):
+    from helix_sim.simulator_node import SimulatorNode
     from support.nodes_doc import SIM_YAML
 
-    from helix_sim.simulator_node import SimulatorNode
-
-    sim = SimulatorNode(context=ros_context, cli_args=[
-        "--ros-args", "--params-file", str(SIM_YAML), "-p", "pose_rate_hz:=50",
-        "-r", "__ns:=/robot2"])
+    sim = SimulatorNode(
+        context=ros_context,
+        cli_args=[
+            "--ros-args",
+            "--params-file",
+            str(SIM_YAML),
+            "-p",
+            "pose_rate_hz:=50",
+            "-r",
+            "__ns:=/robot2",
+        ],
+    )
     try:
         assert sim.get_fully_qualified_name() == "/robot2/simulator"
         assert sim.get_parameter("pose_rate_hz").value == 50

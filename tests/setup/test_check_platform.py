@@ -53,7 +53,7 @@ def test_other_architectures_get_one_sentence(tmp_path, arch):
 
 
 def test_old_python_gets_one_sentence(tmp_path):
-    fake_tool(tmp_path, "python3.9", 'echo 3.9')
+    fake_tool(tmp_path, "python3.9", "echo 3.9")
     result = run_check(tmp_path, python=str(tmp_path / "python3.9"))
     assert result.returncode == 1
     assert result.stderr.count("\n") == 1

@@ -8,11 +8,21 @@ from numpy.testing import assert_allclose
 from scipy.integrate import quad
 from scipy.linalg import expm
 
-from helix_control.rotations import (euler_zyx_to_matrix, matrix_to_quat, quat_from_rotvec,
-                                     quat_to_matrix)
-from helix_sim.kinematics import (approach_vector, body_twist, euler_step, rigid_step,
-                                  twist_displacement)
-from helix_sim.params import PlantParams, config_from_overrides
+from helix_core.kinematics import (
+    PlantParams,
+    approach_vector,
+    body_twist,
+    euler_step,
+    rigid_step,
+    twist_displacement,
+)
+from helix_core.rotations import (
+    euler_zyx_to_matrix,
+    matrix_to_quat,
+    quat_from_rotvec,
+    quat_to_matrix,
+)
+from helix_sim.params import config_from_overrides
 from helix_sim.plant import Plant
 from helix_sim.rft import helix_offsets_body_m
 
@@ -38,17 +48,20 @@ def test_body_twist_is_eqs_21_to_24_with_the_corrected_yaw_sign():
 
 
 @pytest.mark.parametrize("model", ["rigid", "euler"])
-@pytest.mark.parametrize("helix, axis, sign", [
-    (0, 2, -1.0),   # thrust at +Z pitches the nose toward -Z
-    (1, 1, +1.0),   # thrust at -Y yaws the nose toward +Y
-    (2, 1, -1.0),   # thrust at +Y yaws the nose toward -Y
-])
+@pytest.mark.parametrize(
+    "helix, axis, sign",
+    [
+        (0, 2, -1.0),  # thrust at +Z pitches the nose toward -Z
+        (1, 1, +1.0),  # thrust at -Y yaws the nose toward +Y
+        (2, 1, -1.0),  # thrust at +Y yaws the nose toward -Y
+    ],
+)
 def test_each_helix_alone_turns_the_nose_the_way_the_geometry_says(model, helix, axis, sign):
     rates = np.zeros(3)
     rates[helix] = 20.0
     approach = run(rates, 0.1, 0.01, model=model).rotation[:, 0]
     assert sign * approach[axis] > 0.02
-    if helix == 0:   # yawed only through the roll that helix 1 alone also causes
+    if helix == 0:  # yawed only through the roll that helix 1 alone also causes
         assert abs(approach[1]) < 0.1 * abs(approach[2])
 
 
@@ -71,11 +84,13 @@ def p_control_errors(plant, desired_approach, gain_hz):
     return gain_hz * positions @ direction / offset_m
 
 
-def p_control_angles(model, roll_rad, desired_approach, steps=400, dt_s=0.02, gain_hz=50.0,
-                     **overrides):
+def p_control_angles(
+    model, roll_rad, desired_approach, steps=400, dt_s=0.02, gain_hz=50.0, **overrides
+):
     start = matrix_to_quat(euler_zyx_to_matrix(roll_rad, 0.0, 0.0))
-    plant = Plant(config_from_overrides({"model": model, **overrides}),
-                  initial_orientation_xyzw=start)
+    plant = Plant(
+        config_from_overrides({"model": model, **overrides}), initial_orientation_xyzw=start
+    )
     angles = [angle_between(plant.rotation[:, 0], desired_approach)]
     for _ in range(steps):
         rates = p_control_errors(plant, desired_approach, gain_hz)
@@ -146,8 +161,9 @@ def test_constant_rates_match_the_closed_form_at_any_step_size(rates, steps):
     velocity, omega = body_twist(rates, plant)
     position, orientation = np.zeros(3), np.array([0.0, 0.0, 0.0, 1.0])
     for _ in range(steps):
-        position, orientation = rigid_step(position, orientation, velocity, omega,
-                                           duration_s / steps)
+        position, orientation = rigid_step(
+            position, orientation, velocity, omega, duration_s / steps
+        )
     expected_position, expected_rotation = closed_form(velocity, omega, duration_s)
     assert_allclose(quat_to_matrix(orientation), expected_rotation, atol=1e-9)
     assert_allclose(position, expected_position, atol=1e-9 * np.linalg.norm(velocity) + 1e-18)
@@ -182,22 +198,27 @@ def test_the_euler_step_is_exact_for_constant_rates():
         _, pitch, yaw = start_angles + rates * t
         return approach_vector(pitch, yaw)[k]
 
-    expected = [start_position[k] + speed * quad(approach, 0, duration_s, args=(k,))[0]
-                for k in range(3)]
+    expected = [
+        start_position[k] + speed * quad(approach, 0, duration_s, args=(k,))[0] for k in range(3)
+    ]
     assert_allclose(position, expected, atol=1e-14)
     assert_allclose(angles, start_angles + rates * duration_s, atol=1e-15)
 
 
 def test_approach_vector_is_the_first_column_of_the_zyx_rotation():
-    assert_allclose(approach_vector(0.4, -2.0), euler_zyx_to_matrix(1.3, 0.4, -2.0)[:, 0],
-                    atol=1e-15)
+    assert_allclose(
+        approach_vector(0.4, -2.0), euler_zyx_to_matrix(1.3, 0.4, -2.0)[:, 0], atol=1e-15
+    )
 
 
-@pytest.mark.parametrize("rates", [
-    (40.0, 40.0, 40.0),        # swim: roll only
-    (30.0, -15.0, -15.0),      # pitch only
-    (0.0, 25.0, -25.0),        # yaw only
-])
+@pytest.mark.parametrize(
+    "rates",
+    [
+        (40.0, 40.0, 40.0),  # swim: roll only
+        (30.0, -15.0, -15.0),  # pitch only
+        (0.0, 25.0, -25.0),  # yaw only
+    ],
+)
 def test_rigid_and_euler_agree_while_roll_stays_zero_and_one_axis_turns(rates):
     rigid, euler = run(rates, 2.0, 0.01), run(rates, 2.0, 0.01, model="euler")
     assert_allclose(euler.position_m, rigid.position_m, atol=1e-13)
@@ -240,8 +261,9 @@ def test_the_quaternion_stays_normalised_over_a_million_steps():
     position, orientation = np.zeros(3), quat_from_rotvec([0.3, 0.2, 0.1])
     worst = 0.0
     for k in range(1_000_000):
-        position, orientation = rigid_step(position, orientation, velocities[k % 1000],
-                                           omegas[k % 997], 1e-3)
+        position, orientation = rigid_step(
+            position, orientation, velocities[k % 1000], omegas[k % 997], 1e-3
+        )
         if k % 1000 == 0:
             worst = max(worst, abs(float(orientation @ orientation) - 1.0))
     assert worst < 1e-14

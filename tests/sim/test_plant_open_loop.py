@@ -9,7 +9,7 @@ import numpy as np
 import pytest
 from numpy.testing import assert_allclose
 
-from helix_control.rotations import matrix_from_x_axis, matrix_to_quat, quat_to_matrix
+from helix_core.rotations import matrix_from_x_axis, matrix_to_quat, quat_to_matrix
 from helix_sim.open_loop import CSV_COLUMNS, main
 from helix_sim.params import PARAMETERS, config_from_overrides
 from helix_sim.plant import Plant
@@ -22,20 +22,37 @@ def run_json(capsys, *argv):
 
 def test_equal_rates_print_the_final_pose_as_json(capsys):
     out = run_json(capsys, "--rates", "50", "50", "50", "--duration", "2", "--json")
-    assert set(out) >= {"position_m", "orientation_xyzw", "time_s", "approach", "rates_hz",
-                        "model"}
+    assert set(out) >= {"position_m", "orientation_xyzw", "time_s", "approach", "rates_hz", "model"}
     assert out["time_s"] == 2.0 and out["model"] == "rigid" and out["rates_hz"] == [50.0] * 3
     assert_allclose(out["position_m"], [3 * 0.0213e-3 * 50 * 2, 0, 0], rtol=1e-12)
     assert_allclose(out["approach"], [1, 0, 0], atol=1e-12)
     roll = 3 * 0.0227 * 50 * 2
-    assert_allclose(quat_to_matrix(out["orientation_xyzw"])[1:, 1:],
-                    [[math.cos(roll), -math.sin(roll)], [math.sin(roll), math.cos(roll)]],
-                    atol=1e-12)
+    assert_allclose(
+        quat_to_matrix(out["orientation_xyzw"])[1:, 1:],
+        [[math.cos(roll), -math.sin(roll)], [math.sin(roll), math.cos(roll)]],
+        atol=1e-12,
+    )
 
 
 def test_the_result_matches_the_plant_and_does_not_depend_on_dt(capsys):
-    argv = ["--rates", "30", "-12", "7", "--duration", "1.5", "--initial-position", "1", "2", "3",
-            "--initial-approach", "0", "1", "1", "--param", "omega_max_hz=25"]
+    argv = [
+        "--rates",
+        "30",
+        "-12",
+        "7",
+        "--duration",
+        "1.5",
+        "--initial-position",
+        "1",
+        "2",
+        "3",
+        "--initial-approach",
+        "0",
+        "1",
+        "1",
+        "--param",
+        "omega_max_hz=25",
+    ]
     coarse = run_json(capsys, *argv, "--dt", "0.5")
     fine = run_json(capsys, *argv, "--dt", "0.0001")
     assert_allclose(coarse["position_m"], fine["position_m"], atol=1e-12)
@@ -49,29 +66,60 @@ def test_the_result_matches_the_plant_and_does_not_depend_on_dt(capsys):
 
 
 def test_the_initial_approach_sets_the_nose(capsys):
-    out = run_json(capsys, "--rates", "0", "0", "0", "--duration", "0.1",
-                   "--initial-approach", "0", "0", "-2")
+    out = run_json(
+        capsys, "--rates", "0", "0", "0", "--duration", "0.1", "--initial-approach", "0", "0", "-2"
+    )
     assert_allclose(out["approach"], [0, 0, -1], atol=1e-15)
-    out = run_json(capsys, "--rates", "0", "0", "0", "--duration", "0.1",
-                   "--initial-orientation", "0", "0", "1", "0")
+    out = run_json(
+        capsys,
+        "--rates",
+        "0",
+        "0",
+        "0",
+        "--duration",
+        "0.1",
+        "--initial-orientation",
+        "0",
+        "0",
+        "1",
+        "0",
+    )
     assert_allclose(out["approach"], [-1, 0, 0], atol=1e-15)
 
 
 def test_a_trajectory_as_csv(capsys):
-    assert main(["--rates", "20", "-10", "-10", "--duration", "0.05", "--dt", "0.01",
-                 "--trajectory", "--csv", "--model", "euler"]) == 0
+    assert (
+        main(
+            [
+                "--rates",
+                "20",
+                "-10",
+                "-10",
+                "--duration",
+                "0.05",
+                "--dt",
+                "0.01",
+                "--trajectory",
+                "--csv",
+                "--model",
+                "euler",
+            ]
+        )
+        == 0
+    )
     rows = list(csv.reader(io.StringIO(capsys.readouterr().out)))
     assert tuple(rows[0]) == CSV_COLUMNS
     table = np.array(rows[1:], dtype=float)
     assert table.shape == (6, len(CSV_COLUMNS))
     assert_allclose(table[:, 0], [0, 0.01, 0.02, 0.03, 0.04, 0.05], atol=1e-15)
     pitch = 0.0184 * 60 * table[:, 0]
-    assert_allclose(table[:, 10], -np.sin(pitch), atol=1e-15)      # approach_z, eq 25
+    assert_allclose(table[:, 10], -np.sin(pitch), atol=1e-15)  # approach_z, eq 25
 
 
 def test_a_trajectory_as_json(capsys):
-    out = run_json(capsys, "--rates", "1", "2", "3", "--duration", "0.01", "--dt", "0.004",
-                   "--trajectory")
+    out = run_json(
+        capsys, "--rates", "1", "2", "3", "--duration", "0.01", "--dt", "0.004", "--trajectory"
+    )
     assert [record["time_s"] for record in out] == pytest.approx([0, 1 / 300, 2 / 300, 0.01])
     assert all(record["model"] == "rigid" for record in out)
 
@@ -102,23 +150,33 @@ def test_help_lists_every_parameter_with_unit_and_default(capsys):
         assert f"default {spec.default}" in line and (f"[{spec.unit}]" in line or not spec.unit)
 
 
-@pytest.mark.parametrize("argv, match", [
-    (["--rates", "1", "2"], "expected 3 arguments"),
-    (["--duration", "1"], "one of the arguments --rates --csv-in is required"),
-    (["--rates", "1", "2", "3"], "--rates needs --duration"),
-    (["--rates", "1", "2", "3", "--duration", "-1"], "--duration must be a finite positive"),
-    (["--rates", "1", "2", "3", "--duration", "1", "--dt", "0"], "--dt must be a finite positive"),
-    (["--rates", "1", "nan", "3", "--duration", "1"], "commanded_rates_hz must be 3 finite"),
-    (["--rates", "1", "2", "3", "--duration", "1", "--param", "c9=1"], "unknown parameter"),
-    (["--rates", "1", "2", "3", "--duration", "1", "--param", "c1"], "expects NAME=VALUE"),
-    (["--rates", "1", "2", "3", "--duration", "1", "--param", "omega_max_hz=0"],
-     "omega_max_hz must be > 0"),
-    (["--rates", "1", "2", "3", "--duration", "1", "--model", "quaternion"], "invalid choice"),
-    (["--rates", "1", "2", "3", "--duration", "1", "--initial-approach", "0", "0", "0"],
-     "x_axis must be a finite non-zero 3-vector"),
-    (["--rates", "1", "2", "3", "--duration", "1", "--json", "--csv"], "not allowed with"),
-    (["--csv-in", "/nonexistent/schedule.csv"], "cannot read /nonexistent/schedule.csv"),
-])
+@pytest.mark.parametrize(
+    "argv, match",
+    [
+        (["--rates", "1", "2"], "expected 3 arguments"),
+        (["--duration", "1"], "one of the arguments --rates --csv-in is required"),
+        (["--rates", "1", "2", "3"], "--rates needs --duration"),
+        (["--rates", "1", "2", "3", "--duration", "-1"], "--duration must be a finite positive"),
+        (
+            ["--rates", "1", "2", "3", "--duration", "1", "--dt", "0"],
+            "--dt must be a finite positive",
+        ),
+        (["--rates", "1", "nan", "3", "--duration", "1"], "commanded_rates_hz must be 3 finite"),
+        (["--rates", "1", "2", "3", "--duration", "1", "--param", "c9=1"], "unknown parameter"),
+        (["--rates", "1", "2", "3", "--duration", "1", "--param", "c1"], "expects NAME=VALUE"),
+        (
+            ["--rates", "1", "2", "3", "--duration", "1", "--param", "omega_max_hz=0"],
+            "omega_max_hz must be > 0",
+        ),
+        (["--rates", "1", "2", "3", "--duration", "1", "--model", "quaternion"], "invalid choice"),
+        (
+            ["--rates", "1", "2", "3", "--duration", "1", "--initial-approach", "0", "0", "0"],
+            "x_axis must be a finite non-zero 3-vector",
+        ),
+        (["--rates", "1", "2", "3", "--duration", "1", "--json", "--csv"], "not allowed with"),
+        (["--csv-in", "/nonexistent/schedule.csv"], "cannot read /nonexistent/schedule.csv"),
+    ],
+)
 def test_bad_input_gives_one_error_line_and_exit_2(capsys, argv, match):
     assert main(argv) == 2
     captured = capsys.readouterr()
@@ -127,14 +185,17 @@ def test_bad_input_gives_one_error_line_and_exit_2(capsys, argv, match):
     assert len(lines) == 1 and lines[0].startswith("open_loop: error: ") and match in lines[0]
 
 
-@pytest.mark.parametrize("text, match", [
-    ("", "no rows"),
-    ("0,1,2\n", "expected 4 finite numbers"),
-    ("0,1,2,3\n0,1,2,3\n", "times must increase"),
-    ("0.5,1,2,3\n", "the first row must be at time 0"),
-    ("0,1,2,3\n1,a,2,3\n", "expected numbers"),
-    ("0,1,2,3\n", "the schedule ends at time 0"),
-])
+@pytest.mark.parametrize(
+    "text, match",
+    [
+        ("", "no rows"),
+        ("0,1,2\n", "expected 4 finite numbers"),
+        ("0,1,2,3\n0,1,2,3\n", "times must increase"),
+        ("0.5,1,2,3\n", "the first row must be at time 0"),
+        ("0,1,2,3\n1,a,2,3\n", "expected numbers"),
+        ("0,1,2,3\n", "the schedule ends at time 0"),
+    ],
+)
 def test_bad_schedules_are_reported(capsys, tmp_path, text, match):
     schedule = tmp_path / "bad.csv"
     schedule.write_text(text)

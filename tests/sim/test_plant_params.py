@@ -7,8 +7,15 @@ import pathlib
 import pytest
 from numpy.testing import assert_allclose
 
-from helix_sim.params import (PARAMETERS, DisturbanceParams, PlantParams, SensorParams,
-                              SimConfig, config_from_overrides, config_to_flat)
+from helix_core.kinematics import PlantParams
+from helix_sim.params import (
+    PARAMETERS,
+    DisturbanceParams,
+    SensorParams,
+    SimConfig,
+    config_from_overrides,
+    config_to_flat,
+)
 
 
 def test_defaults_are_the_printed_coefficients_and_all_disturbances_are_off():
@@ -17,8 +24,13 @@ def test_defaults_are_the_printed_coefficients_and_all_disturbances_are_off():
     assert (plant.c1, plant.c2, plant.c3, plant.c4) == (0.0213, 0.0227, 0.0184, 0.0160)
     assert plant.omega_max_hz == 50.0 and plant.model == "rigid" and not plant.printed_yaw_sign
     assert config.disturbance == DisturbanceParams(
-        flow_mps=(0, 0, 0), disturbance_omega_radps=(0, 0, 0), thrust_efficiency=(1, 1, 1),
-        brownian_translation_m2ps=0, brownian_rotation_rad2ps=0, actuator_time_constant_s=0)
+        flow_mps=(0, 0, 0),
+        disturbance_omega_radps=(0, 0, 0),
+        thrust_efficiency=(1, 1, 1),
+        brownian_translation_m2ps=0,
+        brownian_rotation_rad2ps=0,
+        actuator_time_constant_s=0,
+    )
     assert config.sensor == SensorParams(0.0, 0.0, 0.0)
     assert config.seed == 0
 
@@ -29,30 +41,39 @@ def test_millimetre_lengths_convert_to_si():
     assert_allclose(plant.helix_offset_m, 5e-4, rtol=1e-15)
 
 
-@pytest.mark.parametrize("kind, kwargs, match", [
-    (PlantParams, {"c1": math.nan}, "c1 must be finite"),
-    (PlantParams, {"c4": "0.1"}, "c4 must be a number"),
-    (PlantParams, {"omega_max_hz": 0.0}, "omega_max_hz must be > 0"),
-    (PlantParams, {"omega_max_hz": -5.0}, "omega_max_hz must be > 0"),
-    (PlantParams, {"helix_offset_mm": 0.0}, "helix_offset_mm must be > 0"),
-    (PlantParams, {"model": "quaternion"}, "model must be one of rigid, euler"),
-    (PlantParams, {"printed_yaw_sign": 1}, "printed_yaw_sign must be a bool"),
-    (DisturbanceParams, {"flow_mps": (0.0, 1.0)}, "flow_mps must be a 3-vector"),
-    (DisturbanceParams, {"flow_mps": "0,0,0"}, "flow_mps must be a 3-vector"),
-    (DisturbanceParams, {"disturbance_omega_radps": (0, math.inf, 0)},
-     r"disturbance_omega_radps\[1\] must be finite"),
-    (DisturbanceParams, {"thrust_efficiency": (1, -0.1, 1)},
-     r"thrust_efficiency\[1\] must be >= 0"),
-    (DisturbanceParams, {"brownian_translation_m2ps": -1e-12}, "must be >= 0"),
-    (DisturbanceParams, {"brownian_rotation_rad2ps": math.nan}, "must be finite"),
-    (DisturbanceParams, {"actuator_time_constant_s": -0.01}, "must be >= 0"),
-    (SensorParams, {"position_noise_m": -1e-6}, "position_noise_m must be >= 0"),
-    (SensorParams, {"angle_noise_rad": math.nan}, "angle_noise_rad must be finite"),
-    (SensorParams, {"latency_s": -0.1}, "latency_s must be >= 0"),
-    (SimConfig, {"seed": -1}, "seed must be a non-negative integer"),
-    (SimConfig, {"seed": 1.5}, "seed must be a non-negative integer"),
-    (SimConfig, {"plant": DisturbanceParams()}, "plant must be a PlantParams"),
-])
+@pytest.mark.parametrize(
+    "kind, kwargs, match",
+    [
+        (PlantParams, {"c1": math.nan}, "c1 must be finite"),
+        (PlantParams, {"c4": "0.1"}, "c4 must be a number"),
+        (PlantParams, {"omega_max_hz": 0.0}, "omega_max_hz must be > 0"),
+        (PlantParams, {"omega_max_hz": -5.0}, "omega_max_hz must be > 0"),
+        (PlantParams, {"helix_offset_mm": 0.0}, "helix_offset_mm must be > 0"),
+        (PlantParams, {"model": "quaternion"}, "model must be one of rigid, euler"),
+        (PlantParams, {"printed_yaw_sign": 1}, "printed_yaw_sign must be a bool"),
+        (DisturbanceParams, {"flow_mps": (0.0, 1.0)}, "flow_mps must be a 3-vector"),
+        (DisturbanceParams, {"flow_mps": "0,0,0"}, "flow_mps must be a 3-vector"),
+        (
+            DisturbanceParams,
+            {"disturbance_omega_radps": (0, math.inf, 0)},
+            r"disturbance_omega_radps\[1\] must be finite",
+        ),
+        (
+            DisturbanceParams,
+            {"thrust_efficiency": (1, -0.1, 1)},
+            r"thrust_efficiency\[1\] must be >= 0",
+        ),
+        (DisturbanceParams, {"brownian_translation_m2ps": -1e-12}, "must be >= 0"),
+        (DisturbanceParams, {"brownian_rotation_rad2ps": math.nan}, "must be finite"),
+        (DisturbanceParams, {"actuator_time_constant_s": -0.01}, "must be >= 0"),
+        (SensorParams, {"position_noise_m": -1e-6}, "position_noise_m must be >= 0"),
+        (SensorParams, {"angle_noise_rad": math.nan}, "angle_noise_rad must be finite"),
+        (SensorParams, {"latency_s": -0.1}, "latency_s must be >= 0"),
+        (SimConfig, {"seed": -1}, "seed must be a non-negative integer"),
+        (SimConfig, {"seed": 1.5}, "seed must be a non-negative integer"),
+        (SimConfig, {"plant": DisturbanceParams()}, "plant must be a PlantParams"),
+    ],
+)
 def test_invalid_values_raise_a_clear_error(kind, kwargs, match):
     with pytest.raises(ValueError, match=match):
         kind(**kwargs)
@@ -66,26 +87,32 @@ def test_vectors_are_stored_as_float_tuples_and_params_are_frozen():
 
 
 def test_parameter_names_are_exactly_the_dataclass_fields():
-    fields = {f.name for kind in (PlantParams, DisturbanceParams, SensorParams)
-              for f in dataclasses.fields(kind)} | {"seed"}
+    fields = {
+        f.name
+        for kind in (PlantParams, DisturbanceParams, SensorParams)
+        for f in dataclasses.fields(kind)
+    } | {"seed"}
     names = [spec.name for spec in PARAMETERS]
     assert len(names) == len(set(names))
     assert set(names) == fields
     assert config_to_flat(SimConfig()) == {spec.name: spec.default for spec in PARAMETERS}
 
 
-@pytest.mark.parametrize("name, text, value", [
-    ("c3", "0.05", 0.05),
-    ("omega_max_hz", "25", 25.0),
-    ("model", "euler", "euler"),
-    ("printed_yaw_sign", "true", True),
-    ("printed_yaw_sign", "0", False),
-    ("flow_mps", "0,0.05,0", (0.0, 0.05, 0.0)),
-    ("flow_mps", "[0, 0.05, 0]", (0.0, 0.05, 0.0)),
-    ("thrust_efficiency", "1 0.9 1.1", (1.0, 0.9, 1.1)),
-    ("latency_s", "0.02", 0.02),
-    ("seed", "42", 42),
-])
+@pytest.mark.parametrize(
+    "name, text, value",
+    [
+        ("c3", "0.05", 0.05),
+        ("omega_max_hz", "25", 25.0),
+        ("model", "euler", "euler"),
+        ("printed_yaw_sign", "true", True),
+        ("printed_yaw_sign", "0", False),
+        ("flow_mps", "0,0.05,0", (0.0, 0.05, 0.0)),
+        ("flow_mps", "[0, 0.05, 0]", (0.0, 0.05, 0.0)),
+        ("thrust_efficiency", "1 0.9 1.1", (1.0, 0.9, 1.1)),
+        ("latency_s", "0.02", 0.02),
+        ("seed", "42", 42),
+    ],
+)
 def test_overrides_parse_strings(name, text, value):
     assert config_to_flat(config_from_overrides({name: text}))[name] == value
 
@@ -99,16 +126,19 @@ def test_overrides_accept_typed_values_and_keep_the_base():
     assert config_from_overrides(config_to_flat(config)) == config
 
 
-@pytest.mark.parametrize("overrides, match", [
-    ({"c5": "1"}, r"unknown parameter\(s\) c5; known: c1, c2, c3, c4, helix_offset_mm"),
-    ({"c1": "fast"}, "c1: cannot read 'fast' as float"),
-    ({"seed": "1.5"}, "seed: cannot read '1.5' as int"),
-    ({"printed_yaw_sign": "maybe"}, "printed_yaw_sign: cannot read 'maybe' as bool"),
-    ({"flow_mps": "1,2"}, "flow_mps must be a 3-vector"),
-    ({"flow_mps": "1,x,2"}, "flow_mps: cannot read"),
-    ({"omega_max_hz": "-1"}, "omega_max_hz must be > 0"),
-    ({"model": "magic"}, "model must be one of"),
-])
+@pytest.mark.parametrize(
+    "overrides, match",
+    [
+        ({"c5": "1"}, r"unknown parameter\(s\) c5; known: c1, c2, c3, c4, helix_offset_mm"),
+        ({"c1": "fast"}, "c1: cannot read 'fast' as float"),
+        ({"seed": "1.5"}, "seed: cannot read '1.5' as int"),
+        ({"printed_yaw_sign": "maybe"}, "printed_yaw_sign: cannot read 'maybe' as bool"),
+        ({"flow_mps": "1,2"}, "flow_mps must be a 3-vector"),
+        ({"flow_mps": "1,x,2"}, "flow_mps: cannot read"),
+        ({"omega_max_hz": "-1"}, "omega_max_hz must be > 0"),
+        ({"model": "magic"}, "model must be one of"),
+    ],
+)
 def test_bad_overrides_raise(overrides, match):
     with pytest.raises(ValueError, match=match):
         config_from_overrides(overrides)
@@ -116,9 +146,17 @@ def test_bad_overrides_raise(overrides, match):
 
 def test_the_docs_table_lists_every_parameter_with_its_default():
     text = (pathlib.Path(__file__).resolve().parents[2] / "docs" / "plant.md").read_text()
-    rows = {line.split("|")[1].strip().strip("`"): line for line in text.splitlines()
-            if line.startswith("| `")}
+    rows = {
+        line.split("|")[1].strip().strip("`"): line
+        for line in text.splitlines()
+        if line.startswith("| `")
+    }
     for spec in PARAMETERS:
         cells = [cell.strip() for cell in rows[spec.name].split("|")[1:-1]]
-        assert cells[:5] == [f"`{spec.name}`", spec.type_name, spec.unit or "-",
-                             f"`{spec.default}`", spec.group]
+        assert cells[:5] == [
+            f"`{spec.name}`",
+            spec.type_name,
+            spec.unit or "-",
+            f"`{spec.default}`",
+            spec.group,
+        ]

@@ -7,9 +7,9 @@ import pytest
 from numpy.testing import assert_allclose, assert_array_equal
 from scipy.linalg import expm
 
-from helix_control.rotations import quat_from_rotvec, quat_to_matrix
-from helix_sim.kinematics import body_twist
-from helix_sim.params import PlantParams, SimConfig, config_from_overrides
+from helix_core.kinematics import PlantParams, body_twist
+from helix_core.rotations import quat_from_rotvec, quat_to_matrix
+from helix_sim.params import SimConfig, config_from_overrides
 from helix_sim.plant import Measurement, Plant
 
 
@@ -17,17 +17,20 @@ def make(**overrides):
     return Plant(config_from_overrides(overrides))
 
 
-@pytest.mark.parametrize("rates, dt_s, match", [
-    ((1.0, 2.0), 0.01, "commanded_rates_hz must be 3 finite numbers"),
-    ((1.0, 2.0, 3.0, 4.0), 0.01, "commanded_rates_hz must be 3 finite numbers"),
-    ((1.0, math.nan, 3.0), 0.01, "commanded_rates_hz must be 3 finite numbers"),
-    ((1.0, 2.0, math.inf), 0.01, "commanded_rates_hz must be 3 finite numbers"),
-    ((1.0, 2.0, 3.0), 0.0, "dt_s must be a finite positive number"),
-    ((1.0, 2.0, 3.0), -0.01, "dt_s must be a finite positive number"),
-    ((1.0, 2.0, 3.0), math.nan, "dt_s must be a finite positive number"),
-    ((1.0, 2.0, 3.0), math.inf, "dt_s must be a finite positive number"),
-    ((1.0, 2.0, 3.0), "fast", "dt_s must be a finite positive number"),
-])
+@pytest.mark.parametrize(
+    "rates, dt_s, match",
+    [
+        ((1.0, 2.0), 0.01, "commanded_rates_hz must be 3 finite numbers"),
+        ((1.0, 2.0, 3.0, 4.0), 0.01, "commanded_rates_hz must be 3 finite numbers"),
+        ((1.0, math.nan, 3.0), 0.01, "commanded_rates_hz must be 3 finite numbers"),
+        ((1.0, 2.0, math.inf), 0.01, "commanded_rates_hz must be 3 finite numbers"),
+        ((1.0, 2.0, 3.0), 0.0, "dt_s must be a finite positive number"),
+        ((1.0, 2.0, 3.0), -0.01, "dt_s must be a finite positive number"),
+        ((1.0, 2.0, 3.0), math.nan, "dt_s must be a finite positive number"),
+        ((1.0, 2.0, 3.0), math.inf, "dt_s must be a finite positive number"),
+        ((1.0, 2.0, 3.0), "fast", "dt_s must be a finite positive number"),
+    ],
+)
 def test_step_rejects_bad_input(rates, dt_s, match):
     plant = make()
     with pytest.raises(ValueError, match=match):
@@ -35,12 +38,15 @@ def test_step_rejects_bad_input(rates, dt_s, match):
     assert plant.time_s == 0.0
 
 
-@pytest.mark.parametrize("kwargs, match", [
-    ({"initial_position_m": (0, 0)}, "initial_position_m must be 3 finite numbers"),
-    ({"initial_position_m": (0, math.nan, 0)}, "initial_position_m must be 3 finite numbers"),
-    ({"initial_orientation_xyzw": (0, 0, 0, 0)}, "quaternion has zero norm"),
-    ({"initial_orientation_xyzw": (0, 0, 1)}, "quaternion must be 4 finite numbers"),
-])
+@pytest.mark.parametrize(
+    "kwargs, match",
+    [
+        ({"initial_position_m": (0, 0)}, "initial_position_m must be 3 finite numbers"),
+        ({"initial_position_m": (0, math.nan, 0)}, "initial_position_m must be 3 finite numbers"),
+        ({"initial_orientation_xyzw": (0, 0, 0, 0)}, "quaternion has zero norm"),
+        ({"initial_orientation_xyzw": (0, 0, 1)}, "quaternion must be 4 finite numbers"),
+    ],
+)
 def test_the_initial_pose_is_checked(kwargs, match):
     with pytest.raises(ValueError, match=match):
         Plant(SimConfig(), **kwargs)
@@ -110,12 +116,16 @@ def test_background_flow_carries_the_robot_in_the_world_frame():
 def test_the_disturbance_angular_velocity_is_in_the_body_frame():
     omega = np.array([0.2, -0.1, 0.3])
     start = quat_from_rotvec([0.0, 0.0, 1.0])
-    plant = Plant(config_from_overrides({"disturbance_omega_radps": tuple(omega)}),
-                  initial_orientation_xyzw=start)
+    plant = Plant(
+        config_from_overrides({"disturbance_omega_radps": tuple(omega)}),
+        initial_orientation_xyzw=start,
+    )
     for _ in range(50):
         plant.step((0.0, 0.0, 0.0), 0.04)
-    expected = quat_to_matrix(start) @ expm(2.0 * np.array(
-        [[0, -omega[2], omega[1]], [omega[2], 0, -omega[0]], [-omega[1], omega[0], 0]]))
+    expected = quat_to_matrix(start) @ expm(
+        2.0
+        * np.array([[0, -omega[2], omega[1]], [omega[2], 0, -omega[0]], [-omega[1], omega[0], 0]])
+    )
     assert_allclose(plant.rotation, expected, atol=1e-12)
     assert_array_equal(plant.position_m, 0.0)
 
@@ -143,16 +153,28 @@ def test_brownian_rotation_has_the_diffusion_variance():
         before = plant.rotation
         plant.step((0.0, 0.0, 0.0), dt_s)
         relative = before.T @ plant.rotation
-        kicks[k] = 0.5 * np.array([relative[2, 1] - relative[1, 2], relative[0, 2] - relative[2, 0],
-                                   relative[1, 0] - relative[0, 1]])
+        kicks[k] = 0.5 * np.array(
+            [
+                relative[2, 1] - relative[1, 2],
+                relative[0, 2] - relative[2, 0],
+                relative[1, 0] - relative[0, 1],
+            ]
+        )
     assert_allclose(kicks.var(axis=0), 2 * d_r * dt_s, rtol=0.03)
     assert_allclose(np.linalg.norm(plant.orientation_xyzw), 1.0, atol=1e-15)
 
 
-NOISY = {"brownian_translation_m2ps": 1e-12, "brownian_rotation_rad2ps": 1e-2,
-         "position_noise_m": 1e-6, "angle_noise_rad": 0.01, "latency_s": 0.03,
-         "actuator_time_constant_s": 0.02, "flow_mps": (1e-6, 0, 0),
-         "disturbance_omega_radps": (0, 0.01, 0), "thrust_efficiency": (1, 0.9, 1.1)}
+NOISY = {
+    "brownian_translation_m2ps": 1e-12,
+    "brownian_rotation_rad2ps": 1e-2,
+    "position_noise_m": 1e-6,
+    "angle_noise_rad": 0.01,
+    "latency_s": 0.03,
+    "actuator_time_constant_s": 0.02,
+    "flow_mps": (1e-6, 0, 0),
+    "disturbance_omega_radps": (0, 0.01, 0),
+    "thrust_efficiency": (1, 0.9, 1.1),
+}
 
 
 def trace(plant, steps=200):
@@ -160,9 +182,18 @@ def trace(plant, steps=200):
     for k in range(steps):
         plant.step((30.0 * math.sin(0.05 * k), -10.0, 25.0), 0.005)
         measured = plant.measure()
-        rows.append(np.concatenate([[plant.time_s], plant.position_m, plant.orientation_xyzw,
-                                    [measured.stamp_s], measured.position_m,
-                                    measured.orientation_xyzw]))
+        rows.append(
+            np.concatenate(
+                [
+                    [plant.time_s],
+                    plant.position_m,
+                    plant.orientation_xyzw,
+                    [measured.stamp_s],
+                    measured.position_m,
+                    measured.orientation_xyzw,
+                ]
+            )
+        )
     return np.array(rows)
 
 
@@ -223,9 +254,16 @@ def test_sensor_noise_has_the_configured_spread():
         measured = plant.measure()
         positions.append(measured.position_m - truth_position)
         relative = truth_rotation.T @ quat_to_matrix(measured.orientation_xyzw)
-        angles.append(0.5 * np.array([relative[2, 1] - relative[1, 2],
-                                      relative[0, 2] - relative[2, 0],
-                                      relative[1, 0] - relative[0, 1]]))
+        angles.append(
+            0.5
+            * np.array(
+                [
+                    relative[2, 1] - relative[1, 2],
+                    relative[0, 2] - relative[2, 0],
+                    relative[1, 0] - relative[0, 1],
+                ]
+            )
+        )
         assert_allclose(np.linalg.norm(measured.orientation_xyzw), 1.0, atol=1e-15)
     assert_allclose(np.std(positions, axis=0), 2e-6, rtol=0.05)
     assert_allclose(np.std(angles, axis=0), 0.02, rtol=0.05)
@@ -236,8 +274,14 @@ def test_the_euler_model_reports_the_orientation_of_its_angles():
     plant.step((30.0, -10.0, 5.0), 0.4)
     _, omega = body_twist((30.0, -10.0, 5.0), PlantParams())
     roll, pitch, yaw = omega * 0.4
-    cr, sr, cp, sp, cy, sy = (math.cos(roll), math.sin(roll), math.cos(pitch), math.sin(pitch),
-                              math.cos(yaw), math.sin(yaw))
+    cr, sr, cp, sp, cy, sy = (
+        math.cos(roll),
+        math.sin(roll),
+        math.cos(pitch),
+        math.sin(pitch),
+        math.cos(yaw),
+        math.sin(yaw),
+    )
     rz = np.array([[cy, -sy, 0], [sy, cy, 0], [0, 0, 1]])
     ry = np.array([[cp, 0, sp], [0, 1, 0], [-sp, 0, cp]])
     rx = np.array([[1, 0, 0], [0, cr, -sr], [0, sr, cr]])

@@ -7,17 +7,36 @@ import numpy as np
 import pytest
 from numpy.testing import assert_allclose
 
-from helix_sim.params import PlantParams
-from helix_sim.rft import (PhysicalDesign, coefficients, drag_coefficients, helix_offsets_body_m,
-                           net_wrench, plant_params, rate_matrix)
+from helix_core.kinematics import PlantParams
+from helix_sim.rft import (
+    PhysicalDesign,
+    coefficients,
+    drag_coefficients,
+    helix_offsets_body_m,
+    net_wrench,
+    plant_params,
+    rate_matrix,
+)
 
 DESIGNS = [
     PhysicalDesign(),
-    PhysicalDesign(viscosity_pa_s=0.05, sphere_radius_m=2e-6, helix_radius_m=0.4e-6,
-                   wavelength_m=2.5e-6, turns=3.0, filament_thickness_m=0.1e-6,
-                   helix_offset_m=1.5e-6),
-    PhysicalDesign(sphere_radius_m=1e-3, helix_radius_m=0.3e-3, wavelength_m=0.8e-3, turns=2.5,
-                   filament_thickness_m=0.05e-3, helix_offset_m=1.2e-3),
+    PhysicalDesign(
+        viscosity_pa_s=0.05,
+        sphere_radius_m=2e-6,
+        helix_radius_m=0.4e-6,
+        wavelength_m=2.5e-6,
+        turns=3.0,
+        filament_thickness_m=0.1e-6,
+        helix_offset_m=1.5e-6,
+    ),
+    PhysicalDesign(
+        sphere_radius_m=1e-3,
+        helix_radius_m=0.3e-3,
+        wavelength_m=0.8e-3,
+        turns=2.5,
+        filament_thickness_m=0.05e-3,
+        helix_offset_m=1.2e-3,
+    ),
 ]
 
 
@@ -53,16 +72,18 @@ def test_the_solution_balances_force_and_torque(design):
     rates = np.array([13.0, -4.0, 27.0])
     twist = rate_matrix(design) @ rates
     thrust_alone = net_wrench(design, np.zeros(4), rates)
-    assert_allclose(net_wrench(design, twist, rates), 0.0,
-                    atol=1e-12 * np.abs(thrust_alone).max())
+    assert_allclose(net_wrench(design, twist, rates), 0.0, atol=1e-12 * np.abs(thrust_alone).max())
 
 
 @pytest.mark.parametrize("design", DESIGNS)
 def test_doubling_the_viscosity_leaves_the_kinematics_unchanged(design):
     thicker = dataclasses.replace(design, viscosity_pa_s=2.0 * design.viscosity_pa_s)
     assert_allclose(rate_matrix(thicker), rate_matrix(design), rtol=1e-12, atol=0)
-    assert_allclose(net_wrench(thicker, [1e-4, 0.1, 0.2, 0.3], [1, 2, 3]),
-                    2.0 * net_wrench(design, [1e-4, 0.1, 0.2, 0.3], [1, 2, 3]), rtol=1e-12)
+    assert_allclose(
+        net_wrench(thicker, [1e-4, 0.1, 0.2, 0.3], [1, 2, 3]),
+        2.0 * net_wrench(design, [1e-4, 0.1, 0.2, 0.3], [1, 2, 3]),
+        rtol=1e-12,
+    )
 
 
 @pytest.mark.parametrize("design", DESIGNS)
@@ -91,7 +112,7 @@ def test_pitch_and_yaw_scale_with_the_helix_offset_and_nothing_else_does():
 def test_gray_hancock_coefficients():
     design = PhysicalDesign(viscosity_pa_s=1e-3, wavelength_m=0.6e-3, filament_thickness_m=1e-5)
     c_n, c_s = drag_coefficients(design)
-    log_term = math.log(2 * 0.6e-3 / 0.5e-5)      # ln(2 lambda / b), b = d / 2 = 5 um
+    log_term = math.log(2 * 0.6e-3 / 0.5e-5)  # ln(2 lambda / b), b = d / 2 = 5 um
     assert_allclose(log_term, 5.480638923341991, rtol=1e-15)
     assert_allclose(c_n, 4 * math.pi * 1e-3 / (log_term + 0.5), rtol=1e-15)
     assert_allclose(c_s, 2 * math.pi * 1e-3 / (log_term - 0.5), rtol=1e-15)
@@ -130,12 +151,15 @@ def test_the_pitch_angle_follows_eq_8():
     assert_allclose(math.tan(design.pitch_angle_rad), 1.0, rtol=1e-14)
 
 
-@pytest.mark.parametrize("kwargs, match", [
-    ({"viscosity_pa_s": 0.0}, "viscosity_pa_s must be a finite positive number"),
-    ({"turns": math.nan}, "turns must be a finite positive number"),
-    ({"helix_offset_m": -1e-3}, "helix_offset_m must be a finite positive number"),
-    ({"filament_thickness_m": 1e-3, "wavelength_m": 1e-3}, "must be smaller than wavelength_m"),
-])
+@pytest.mark.parametrize(
+    "kwargs, match",
+    [
+        ({"viscosity_pa_s": 0.0}, "viscosity_pa_s must be a finite positive number"),
+        ({"turns": math.nan}, "turns must be a finite positive number"),
+        ({"helix_offset_m": -1e-3}, "helix_offset_m must be a finite positive number"),
+        ({"filament_thickness_m": 1e-3, "wavelength_m": 1e-3}, "must be smaller than wavelength_m"),
+    ],
+)
 def test_invalid_designs_raise(kwargs, match):
     with pytest.raises(ValueError, match=match):
         PhysicalDesign(**kwargs)

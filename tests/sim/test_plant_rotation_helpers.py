@@ -1,11 +1,16 @@
-"""The rotation helpers helix_sim appended to helix_control.rotations."""
+"""The rotation helpers helix_sim appended to helix_core.rotations."""
 
 import numpy as np
 import pytest
 from numpy.testing import assert_allclose
 
-from helix_control.rotations import (euler_zyx_to_matrix, matrix_to_euler_zyx, quat_from_rotvec,
-                                     quat_rotate, quat_to_matrix)
+from helix_core.rotations import (
+    euler_zyx_to_matrix,
+    matrix_to_euler_zyx,
+    quat_from_rotvec,
+    quat_rotate,
+    quat_to_matrix,
+)
 
 
 @pytest.mark.parametrize("rotvec", [[0.0, 0.0, 0.0], [0.3, -1.2, 2.0], [3.0, 0.1, -0.2]])
@@ -15,12 +20,19 @@ def test_quat_rotate_matches_the_matrix(rotvec, vector):
     assert_allclose(quat_rotate(q, vector), quat_to_matrix(q) @ vector, atol=1e-15)
 
 
-@pytest.mark.parametrize("roll, pitch, yaw", [
-    (0.3, -1.2, 2.9), (-2.5, 0.4, -3.0), (3.1, 1.5, 0.0), (0.0, 0.0, 0.0),
-])
+@pytest.mark.parametrize(
+    "roll, pitch, yaw",
+    [
+        (0.3, -1.2, 2.9),
+        (-2.5, 0.4, -3.0),
+        (3.1, 1.5, 0.0),
+        (0.0, 0.0, 0.0),
+    ],
+)
 def test_matrix_to_euler_zyx_inverts_euler_zyx_to_matrix(roll, pitch, yaw):
-    assert_allclose(matrix_to_euler_zyx(euler_zyx_to_matrix(roll, pitch, yaw)),
-                    [roll, pitch, yaw], atol=1e-12)
+    assert_allclose(
+        matrix_to_euler_zyx(euler_zyx_to_matrix(roll, pitch, yaw)), [roll, pitch, yaw], atol=1e-12
+    )
 
 
 @pytest.mark.parametrize("pitch", [np.pi / 2, -np.pi / 2])

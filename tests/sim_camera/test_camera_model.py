@@ -8,15 +8,16 @@ import numpy as np
 import pytest
 from numpy.testing import assert_allclose
 
-from helix_control.rotations import quat_to_matrix
+from helix_core.rotations import quat_to_matrix
 from helix_sim.camera_model import CameraModel, CameraParams
 
 TRUTH_DT_S = 0.002  # the true pose arrives at 500 Hz
 IDENTITY = (0.0, 0.0, 0.0, 1.0)
 
 
-def run(params: CameraParams, duration_s: float, position=(1e-3, -2e-3, 3e-3),
-        orientation=IDENTITY):
+def run(
+    params: CameraParams, duration_s: float, position=(1e-3, -2e-3, 3e-3), orientation=IDENTITY
+):
     """Offer a fixed true pose every TRUTH_DT_S; return (taken stamps, released frames with
     the time each was collected)."""
     model = CameraModel(params)
@@ -90,8 +91,7 @@ def test_outage_set_while_running_and_infinite():
     for k in range(1500):
         t = k * TRUTH_DT_S
         if k == 500:
-            model.set_params(model.params.replace(outage_start_s=t,
-                                                  outage_duration_s=math.inf))
+            model.set_params(model.params.replace(outage_start_s=t, outage_duration_s=math.inf))
         model.offer(t, (0, 0, 0), IDENTITY)
         delivered.extend(f.stamp_s for f in model.pop_due(t))
     # Frames taken before the outage still arrive; none stamped after its start.
@@ -99,8 +99,9 @@ def test_outage_set_while_running_and_infinite():
 
 
 def test_noise_statistics():
-    params = CameraParams(position_noise_m=2e-6, angle_noise_rad=0.002, drop_probability=0.0,
-                          seed=11)
+    params = CameraParams(
+        position_noise_m=2e-6, angle_noise_rad=0.002, drop_probability=0.0, seed=11
+    )
     true_position = np.array([1e-3, -2e-3, 3e-3])
     true_q = np.array([0.2, -0.1, 0.3, 0.9]) / np.linalg.norm([0.2, -0.1, 0.3, 0.9])
     _, _, released = run(params, 60.0, true_position, true_q)
@@ -115,8 +116,12 @@ def test_noise_statistics():
         q = frame.orientation_xyzw
         assert_allclose(np.linalg.norm(q), 1.0, atol=1e-12)
         delta = true_r.T @ quat_to_matrix(q)
-        rotvecs.append(0.5 * np.array([delta[2, 1] - delta[1, 2], delta[0, 2] - delta[2, 0],
-                                       delta[1, 0] - delta[0, 1]]))  # ~ n for small angles
+        rotvecs.append(
+            0.5
+            * np.array(
+                [delta[2, 1] - delta[1, 2], delta[0, 2] - delta[2, 0], delta[1, 0] - delta[0, 1]]
+            )
+        )  # ~ n for small angles
     rotvecs = np.array(rotvecs)
     assert_allclose(rotvecs.mean(axis=0), 0.0, atol=4 * 0.002 / math.sqrt(len(rotvecs)))
     assert_allclose(rotvecs.std(axis=0), 0.002, rtol=0.1)
@@ -147,34 +152,36 @@ def test_same_seed_same_frames_and_drops_do_not_change_surviving_noise():
 
 
 def test_stale_and_repeated_inputs_are_ignored_and_gaps_restart_the_schedule():
-    model = CameraModel(CameraParams(drop_probability=0.0, latency_min_s=0.0,
-                                     latency_max_s=0.0))
+    model = CameraModel(CameraParams(drop_probability=0.0, latency_min_s=0.0, latency_max_s=0.0))
     assert model.offer(1.0, (0, 0, 0), IDENTITY) is not None
-    assert model.offer(1.0, (0, 0, 0), IDENTITY) is None      # repeated stamp
-    assert model.offer(0.5, (0, 0, 0), IDENTITY) is None      # older stamp
-    assert model.offer(1.01, (0, 0, 0), IDENTITY) is None     # before the next frame time
+    assert model.offer(1.0, (0, 0, 0), IDENTITY) is None  # repeated stamp
+    assert model.offer(0.5, (0, 0, 0), IDENTITY) is None  # older stamp
+    assert model.offer(1.01, (0, 0, 0), IDENTITY) is None  # before the next frame time
     assert model.offer(1.034, (0, 0, 0), IDENTITY) is not None
-    frame = model.offer(5.0, (0, 0, 0), IDENTITY)             # after a gap: taken at once
+    frame = model.offer(5.0, (0, 0, 0), IDENTITY)  # after a gap: taken at once
     assert frame is not None and frame.stamp_s == 5.0
     assert model.offer(5.02, (0, 0, 0), IDENTITY) is None
     assert [f.stamp_s for f in model.pop_due(5.0)] == [1.0, 1.034, 5.0]
 
 
-@pytest.mark.parametrize("changes, match", [
-    ({"rate_hz": 0.0}, "rate_hz"),
-    ({"rate_hz": math.inf}, "rate_hz"),
-    ({"position_noise_m": -1e-6}, "position_noise_m"),
-    ({"angle_noise_rad": math.nan}, "angle_noise_rad"),
-    ({"latency_min_s": 0.06}, "latency_min_s"),
-    ({"latency_max_s": -0.01}, "latency_max_s"),
-    ({"drop_probability": 1.0}, "drop_probability"),
-    ({"drop_probability": -0.1}, "drop_probability"),
-    ({"outage_start_s": math.inf}, "outage_start_s"),
-    ({"outage_duration_s": -1.0}, "outage_duration_s"),
-    ({"seed": -1}, "seed"),
-    ({"seed": 1.5}, "seed"),
-    ({"rate_hz": True}, "rate_hz"),
-])
+@pytest.mark.parametrize(
+    "changes, match",
+    [
+        ({"rate_hz": 0.0}, "rate_hz"),
+        ({"rate_hz": math.inf}, "rate_hz"),
+        ({"position_noise_m": -1e-6}, "position_noise_m"),
+        ({"angle_noise_rad": math.nan}, "angle_noise_rad"),
+        ({"latency_min_s": 0.06}, "latency_min_s"),
+        ({"latency_max_s": -0.01}, "latency_max_s"),
+        ({"drop_probability": 1.0}, "drop_probability"),
+        ({"drop_probability": -0.1}, "drop_probability"),
+        ({"outage_start_s": math.inf}, "outage_start_s"),
+        ({"outage_duration_s": -1.0}, "outage_duration_s"),
+        ({"seed": -1}, "seed"),
+        ({"seed": 1.5}, "seed"),
+        ({"rate_hz": True}, "rate_hz"),
+    ],
+)
 def test_params_are_validated(changes, match):
     with pytest.raises(ValueError, match=match):
         CameraParams(**changes)

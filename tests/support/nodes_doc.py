@@ -20,9 +20,6 @@ DOC = ROOT / "docs" / "nodes.md"
 README = ROOT / "README.md"
 SIM_YAML = ROOT / "helix_sim" / "config" / "simulator.yaml"
 CONTROLLER_YAML = ROOT / "helix_control" / "config" / "controller.yaml"
-for _path in (ROOT / "helix_sim", ROOT / "helix_control"):
-    if str(_path) not in sys.path:
-        sys.path.insert(0, str(_path))
 
 _ROS_TYPES = {"float": "double", "int": "integer", "bool": "bool", "str": "string"}
 
@@ -63,28 +60,35 @@ def _meaning(spec) -> str:
 def parameter_table(specs) -> str:
     rows = ["| name | type | unit | default | meaning |", "|---|---|---|---|---|"]
     for spec in specs:
-        rows.append(f"| `{spec.name}` | {_ros_type(spec.type_name)} | {spec.unit or '-'} | "
-                    f"{_default_cell(spec)} | {_meaning(spec)} |")
+        rows.append(
+            f"| `{spec.name}` | {_ros_type(spec.type_name)} | {spec.unit or '-'} | "
+            f"{_default_cell(spec)} | {_meaning(spec)} |"
+        )
     return "\n".join(rows)
 
 
 def simulator_specs():
     from helix_sim.params import PARAMETERS
     from helix_sim.simulator_node import NODE_PARAMETERS
+
     return NODE_PARAMETERS + PARAMETERS
 
 
 def controller_specs():
     from helix_control.controller_node import NODE_PARAMETERS
     from helix_control.mission import MISSION_PARAMETERS
+
     return NODE_PARAMETERS + MISSION_PARAMETERS
 
 
 def parameters_yaml(specs, title: str) -> str:
-    lines = [f"# {title}",
-             "# Generated from the parameter specs by tests/support/nodes_doc.py; every value here",
-             "# is the default. Use: --ros-args --params-file THIS_FILE (edit a copy).",
-             "/**:", "  ros__parameters:"]
+    lines = [
+        f"# {title}",
+        "# Generated from the parameter specs by tests/support/nodes_doc.py; every value here",
+        "# is the default. Use: --ros-args --params-file THIS_FILE (edit a copy).",
+        "/**:",
+        "  ros__parameters:",
+    ]
     for spec in specs:
         unit = f" [{spec.unit}]" if spec.unit else ""
         lines.append(f"    # {spec.description}{unit}")
@@ -93,8 +97,10 @@ def parameters_yaml(specs, title: str) -> str:
 
 
 def _blocks() -> dict[str, str]:
-    return {"simulator-parameters": parameter_table(simulator_specs()),
-            "controller-parameters": parameter_table(controller_specs())}
+    return {
+        "simulator-parameters": parameter_table(simulator_specs()),
+        "controller-parameters": parameter_table(controller_specs()),
+    }
 
 
 def render_doc(path: Path) -> str:
@@ -115,12 +121,14 @@ def render_doc(path: Path) -> str:
 
 def expected_files() -> dict[Path, str]:
     return {
-        SIM_YAML: parameters_yaml(simulator_specs(),
-                                  "helix_sim simulator node: plant, disturbance, sensor and "
-                                  "timing parameters."),
-        CONTROLLER_YAML: parameters_yaml(controller_specs(),
-                                         "helix_control controller node: mission, law, gain, "
-                                         "threshold and safety parameters."),
+        SIM_YAML: parameters_yaml(
+            simulator_specs(),
+            "helix_sim simulator node: plant, disturbance, sensor and timing parameters.",
+        ),
+        CONTROLLER_YAML: parameters_yaml(
+            controller_specs(),
+            "helix_control controller node: mission, law, gain, threshold and safety parameters.",
+        ),
         DOC: render_doc(DOC),
         README: render_doc(README),
     }

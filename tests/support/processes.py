@@ -29,8 +29,14 @@ class Child:
     def __init__(self, command, env, cwd=None):
         self.command = [str(c) for c in command]
         self._log = tempfile.TemporaryFile()
-        self.process = subprocess.Popen(self.command, env=env, cwd=cwd, stdout=self._log,
-                                        stderr=subprocess.STDOUT, start_new_session=True)
+        self.process = subprocess.Popen(
+            self.command,
+            env=env,
+            cwd=cwd,
+            stdout=self._log,
+            stderr=subprocess.STDOUT,
+            start_new_session=True,
+        )
 
     def output(self) -> str:
         self._log.flush()

@@ -3,21 +3,23 @@
 from __future__ import annotations
 
 import time
-from typing import Callable
+from collections.abc import Callable
 
 
 def ros_available_reason() -> str:
     """Empty when rclpy and the built helix_msgs import; otherwise why ROS tests are skipped."""
     try:
         import rclpy  # noqa: F401
+
         import helix_msgs.msg  # noqa: F401
     except ImportError as error:
         return f"ROS tests need rclpy and the built workspace (run them with `make test`): {error}"
     return ""
 
 
-def spin_until(executor, predicate: Callable[[], bool], timeout_s: float,
-               step_s: float = 0.02) -> bool:
+def spin_until(
+    executor, predicate: Callable[[], bool], timeout_s: float, step_s: float = 0.02
+) -> bool:
     """Spin ``executor`` until ``predicate()`` holds or ``timeout_s`` passes; return the result."""
     deadline = time.monotonic() + timeout_s
     while not predicate():

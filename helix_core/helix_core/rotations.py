@@ -31,12 +31,14 @@ def quat_multiply(a_xyzw, b_xyzw) -> np.ndarray:
     """Hamilton product ``a * b`` (apply ``b`` first, then ``a``)."""
     ax, ay, az, aw = a_xyzw
     bx, by, bz, bw = b_xyzw
-    return np.array([
-        aw * bx + ax * bw + ay * bz - az * by,
-        aw * by - ax * bz + ay * bw + az * bx,
-        aw * bz + ax * by - ay * bx + az * bw,
-        aw * bw - ax * bx - ay * by - az * bz,
-    ])
+    return np.array(
+        [
+            aw * bx + ax * bw + ay * bz - az * by,
+            aw * by - ax * bz + ay * bw + az * bx,
+            aw * bz + ax * by - ay * bx + az * bw,
+            aw * bw - ax * bx - ay * by - az * bz,
+        ]
+    )
 
 
 def quat_from_rotvec(rotvec) -> np.ndarray:
@@ -54,9 +56,11 @@ def quat_to_axes(q_xyzw) -> tuple[tuple[float, float, float], ...]:
     columns of :func:`quat_to_matrix`), as float tuples: plain floats for the controller's
     per-pose path, where array calls cost more than the arithmetic."""
     x, y, z, w = (float(v) for v in q_xyzw)
-    return ((1 - 2 * (y * y + z * z), 2 * (x * y + z * w), 2 * (x * z - y * w)),
-            (2 * (x * y - z * w), 1 - 2 * (x * x + z * z), 2 * (y * z + x * w)),
-            (2 * (x * z + y * w), 2 * (y * z - x * w), 1 - 2 * (x * x + y * y)))
+    return (
+        (1 - 2 * (y * y + z * z), 2 * (x * y + z * w), 2 * (x * z - y * w)),
+        (2 * (x * y - z * w), 1 - 2 * (x * x + z * z), 2 * (y * z + x * w)),
+        (2 * (x * z + y * w), 2 * (y * z - x * w), 1 - 2 * (x * x + y * y)),
+    )
 
 
 def quat_to_matrix(q_xyzw) -> np.ndarray:
@@ -133,6 +137,10 @@ def quat_rotate(q_xyzw, vector) -> np.ndarray:
     vx, vy, vz = np.asarray(vector, dtype=float).tolist()
     # v + w t + u x t with u = (x, y, z) and t = 2 u x v.
     tx, ty, tz = 2.0 * (y * vz - z * vy), 2.0 * (z * vx - x * vz), 2.0 * (x * vy - y * vx)
-    return np.array([vx + w * tx + y * tz - z * ty,
-                     vy + w * ty + z * tx - x * tz,
-                     vz + w * tz + x * ty - y * tx])
+    return np.array(
+        [
+            vx + w * tx + y * tz - z * ty,
+            vy + w * ty + z * tx - x * tz,
+            vz + w * tz + x * ty - y * tx,
+        ]
+    )

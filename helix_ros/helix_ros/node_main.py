@@ -4,12 +4,11 @@ from __future__ import annotations
 
 import os
 import time
-from typing import Callable
+from collections.abc import Callable
 
 import rclpy
 from rclpy.executors import ExternalShutdownException
 from rclpy.node import Node
-
 
 #: Set for every helix node process unless already set. Fast DDS (the default middleware)
 #: publishes asynchronously by default: a write wakes a background thread that sends the

@@ -4,8 +4,8 @@ Frames and signs
 ----------------
 World frame: right-handed, metres. Body frame: +X is the approach vector (the helix axes are
 parallel to it); helix 1 sits at +Z, helix 2 at -Y, helix 3 at +Y (see
-:func:`helix_sim.rft.helix_offsets_body_m`). Orientation is world-from-body, quaternions
-``[x, y, z, w]`` (:mod:`helix_control.rotations`).
+``HELIX_OFFSETS_BODY``). Orientation is world-from-body, quaternions
+``[x, y, z, w]`` (:mod:`helix_core.rotations`).
 
 With helix rates ``w`` [Hz] the body moves along its own +X axis at ``C1 (w1 + w2 + w3)`` and
 turns with the body-frame angular velocity::
@@ -34,11 +34,98 @@ Two models
 from __future__ import annotations
 
 import math
+from dataclasses import dataclass
 
 import numpy as np
 
-from helix_control.rotations import quat_from_rotvec, quat_multiply, quat_rotate
-from helix_sim.params import PlantParams
+from helix_core.rotations import quat_from_rotvec, quat_multiply, quat_rotate
+from helix_core.validation import check_number
+
+_HALF_SQRT3 = math.sqrt(3.0) / 2.0
+#: Row ``i`` is the unit offset ``b_i / a`` of helix ``i`` in the body frame: helix 1 at +Z,
+#: helix 2 at -Y, helix 3 at +Y, 120 degrees apart (eqs 3-4 of the paper); they sum to zero.
+HELIX_OFFSETS_BODY = np.array(
+    [
+        [0.0, 0.0, 1.0],
+        [0.0, -_HALF_SQRT3, -0.5],
+        [0.0, _HALF_SQRT3, -0.5],
+    ]
+)
+HELIX_OFFSETS_BODY.setflags(write=False)
+
+MODELS = ("rigid", "euler")
+
+
+@dataclass(frozen=True)
+class PlantParams:
+    """The kinematic model of eqs 21-24 and the actuator limit.
+
+    Attributes
+    ----------
+    c1 : float
+        Forward speed per unit rate sum [mm s^-1 Hz^-1]: ``X_dot = C1 (w1 + w2 + w3)``.
+    c2 : float
+        Roll rate per unit rate sum [rad s^-1 Hz^-1]: ``C2 (w1 + w2 + w3)``.
+    c3 : float
+        Pitch rate coefficient [rad s^-1 Hz^-1]: ``C3 (2 w1 - w2 - w3)``.
+    c4 : float
+        Yaw rate coefficient [rad s^-1 Hz^-1]: ``C4 (w2 - w3)`` (corrected sign; see
+        ``printed_yaw_sign``).
+    helix_offset_mm : float
+        Distance ``a`` of each helix axis from the body X axis [mm] (the paper's length unit).
+        The paper gives no value; the default is that of ``helix_sim.rft.PhysicalDesign()``.
+        C1..C4 already contain it: the plant does not use it, the error of eq 27 does.
+    omega_max_hz : float
+        Physical limit of each helix rate [Hz]; commands are clipped to +-omega_max_hz.
+    model : str
+        ``"rigid"`` integrates orientation on SO(3) from the body angular velocity;
+        ``"euler"`` integrates the paper's Euler angles literally (eqs 21-25).
+    printed_yaw_sign : bool
+        If True, use the yaw rate as printed in eq 24, ``C4 (w3 - w2)``, to reproduce the
+        paper's figures; the default False uses ``C4 (w2 - w3)``, which the geometry gives.
+    """
+
+    c1: float = 0.0213
+    c2: float = 0.0227
+    c3: float = 0.0184
+    c4: float = 0.0160
+    helix_offset_mm: float = 0.5
+    omega_max_hz: float = 50.0
+    model: str = "rigid"
+    printed_yaw_sign: bool = False
+
+    def __post_init__(self) -> None:
+        for name in ("c1", "c2", "c3", "c4"):
+            object.__setattr__(self, name, check_number(name, getattr(self, name)))
+        object.__setattr__(
+            self,
+            "helix_offset_mm",
+            check_number("helix_offset_mm", self.helix_offset_mm, strictly_positive=True),
+        )
+        object.__setattr__(
+            self,
+            "omega_max_hz",
+            check_number("omega_max_hz", self.omega_max_hz, strictly_positive=True),
+        )
+        if self.model not in MODELS:
+            raise ValueError(f"model must be one of {', '.join(MODELS)}, got {self.model!r}")
+        if not isinstance(self.printed_yaw_sign, bool):
+            raise ValueError(f"printed_yaw_sign must be a bool, got {self.printed_yaw_sign!r}")
+
+    @property
+    def c1_m_per_s_per_hz(self) -> float:
+        """C1 in SI [m s^-1 Hz^-1]."""
+        return self.c1 * 1.0e-3
+
+    @property
+    def helix_offset_m(self) -> float:
+        """Helix axis offset ``a`` in SI [m]."""
+        return self.helix_offset_mm * 1.0e-3
+
+    @property
+    def yaw_sign(self) -> float:
+        """+1 for ``C4 (w2 - w3)``, -1 for the printed ``C4 (w3 - w2)``."""
+        return -1.0 if self.printed_yaw_sign else 1.0
 
 
 def body_twist(rates_hz, plant: PlantParams) -> tuple[np.ndarray, np.ndarray]:
@@ -50,11 +137,13 @@ def body_twist(rates_hz, plant: PlantParams) -> tuple[np.ndarray, np.ndarray]:
     w1, w2, w3 = rates_hz
     rate_sum = w1 + w2 + w3
     velocity = np.array([plant.c1_m_per_s_per_hz * rate_sum, 0.0, 0.0])
-    omega = np.array([
-        plant.c2 * rate_sum,
-        plant.c3 * (2.0 * w1 - w2 - w3),
-        plant.yaw_sign * plant.c4 * (w2 - w3),
-    ])
+    omega = np.array(
+        [
+            plant.c2 * rate_sum,
+            plant.c3 * (2.0 * w1 - w2 - w3),
+            plant.yaw_sign * plant.c4 * (w2 - w3),
+        ]
+    )
     return velocity, omega
 
 
@@ -82,13 +171,18 @@ def twist_displacement(velocity_body_mps, omega_body_radps, dt_s: float) -> np.n
         second = dt_s**3 * (theta - math.sin(theta)) / (theta2 * theta)
     cx, cy, cz = wy * vz - wz * vy, wz * vx - wx * vz, wx * vy - wy * vx
     ccx, ccy, ccz = wy * cz - wz * cy, wz * cx - wx * cz, wx * cy - wy * cx
-    return np.array([dt_s * vx + first * cx + second * ccx,
-                     dt_s * vy + first * cy + second * ccy,
-                     dt_s * vz + first * cz + second * ccz])
+    return np.array(
+        [
+            dt_s * vx + first * cx + second * ccx,
+            dt_s * vy + first * cy + second * ccy,
+            dt_s * vz + first * cz + second * ccz,
+        ]
+    )
 
 
-def rigid_step(position_m, orientation_xyzw, velocity_body_mps, omega_body_radps,
-               dt_s: float) -> tuple[np.ndarray, np.ndarray]:
+def rigid_step(
+    position_m, orientation_xyzw, velocity_body_mps, omega_body_radps, dt_s: float
+) -> tuple[np.ndarray, np.ndarray]:
     """Exact rigid-body step under a body twist held constant for ``dt_s``.
 
     Parameters
@@ -109,20 +203,24 @@ def rigid_step(position_m, orientation_xyzw, velocity_body_mps, omega_body_radps
         :func:`twist_displacement` turned into the world frame.
     """
     omega = np.asarray(omega_body_radps, dtype=float)
-    displacement = quat_rotate(orientation_xyzw,
-                               twist_displacement(velocity_body_mps, omega, dt_s))
+    displacement = quat_rotate(orientation_xyzw, twist_displacement(velocity_body_mps, omega, dt_s))
     position = np.asarray(position_m, dtype=float) + displacement
     # Python floats multiply faster than numpy scalars.
-    orientation = quat_multiply(np.asarray(orientation_xyzw, dtype=float).tolist(),
-                                quat_from_rotvec(omega * dt_s).tolist())
+    orientation = quat_multiply(
+        np.asarray(orientation_xyzw, dtype=float).tolist(), quat_from_rotvec(omega * dt_s).tolist()
+    )
     return position, orientation / math.sqrt(float(orientation @ orientation))
 
 
 def approach_vector(pitch_rad: float, yaw_rad: float) -> np.ndarray:
     """Eq 25: ``[cos(pitch) cos(yaw), cos(pitch) sin(yaw), -sin(pitch)]`` (world frame)."""
-    return np.array([math.cos(pitch_rad) * math.cos(yaw_rad),
-                     math.cos(pitch_rad) * math.sin(yaw_rad),
-                     -math.sin(pitch_rad)])
+    return np.array(
+        [
+            math.cos(pitch_rad) * math.cos(yaw_rad),
+            math.cos(pitch_rad) * math.sin(yaw_rad),
+            -math.sin(pitch_rad),
+        ]
+    )
 
 
 def _mean_cos_sin(phase0: float, rate: float, dt_s: float) -> tuple[float, float]:
@@ -132,8 +230,9 @@ def _mean_cos_sin(phase0: float, rate: float, dt_s: float) -> tuple[float, float
     return math.cos(phase0 + half) * sinc, math.sin(phase0 + half) * sinc
 
 
-def euler_step(position_m, euler_rpy_rad, speed_mps: float, euler_rates_radps,
-               dt_s: float) -> tuple[np.ndarray, np.ndarray]:
+def euler_step(
+    position_m, euler_rpy_rad, speed_mps: float, euler_rates_radps, dt_s: float
+) -> tuple[np.ndarray, np.ndarray]:
     """Step of the paper's literal model (eqs 21-25) with rates held constant for ``dt_s``.
 
     Parameters

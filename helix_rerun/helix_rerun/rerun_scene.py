@@ -47,7 +47,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from helix_control.geometry import HELIX_OFFSETS_BODY
+from helix_core.kinematics import HELIX_OFFSETS_BODY
 
 TIMELINE = "ros_time"
 TIME_KINDS = ("duration", "timestamp")
@@ -127,23 +127,42 @@ class SceneConfig:
     time_kind: str = "duration"
 
     def __post_init__(self) -> None:
-        for name in ("body_radius_m", "helix_offset_m", "helix_radius_m", "helix_wavelength_m",
-                     "helix_turns", "approach_arrow_m"):
+        for name in (
+            "body_radius_m",
+            "helix_offset_m",
+            "helix_radius_m",
+            "helix_wavelength_m",
+            "helix_turns",
+            "approach_arrow_m",
+        ):
             value = getattr(self, name)
-            if isinstance(value, bool) or not isinstance(value, (int, float)) \
-                    or not math.isfinite(value) or value <= 0:
+            if (
+                isinstance(value, bool)
+                or not isinstance(value, (int, float))
+                or not math.isfinite(value)
+                or value <= 0
+            ):
                 raise ValueError(f"{name} must be a finite number > 0, got {value!r}")
-        if isinstance(self.trail_max_points, bool) or not isinstance(self.trail_max_points, int) \
-                or self.trail_max_points < 2:
-            raise ValueError(f"trail_max_points must be an integer >= 2, "
-                             f"got {self.trail_max_points!r}")
+        if (
+            isinstance(self.trail_max_points, bool)
+            or not isinstance(self.trail_max_points, int)
+            or self.trail_max_points < 2
+        ):
+            raise ValueError(
+                f"trail_max_points must be an integer >= 2, got {self.trail_max_points!r}"
+            )
         step = self.trail_min_step_m
-        if isinstance(step, bool) or not isinstance(step, (int, float)) \
-                or not math.isfinite(step) or step < 0:
+        if (
+            isinstance(step, bool)
+            or not isinstance(step, (int, float))
+            or not math.isfinite(step)
+            or step < 0
+        ):
             raise ValueError(f"trail_min_step_m must be finite and >= 0, got {step!r}")
         if self.time_kind not in TIME_KINDS:
-            raise ValueError(f"time_kind must be one of {', '.join(TIME_KINDS)}, "
-                             f"got {self.time_kind!r}")
+            raise ValueError(
+                f"time_kind must be one of {', '.join(TIME_KINDS)}, got {self.time_kind!r}"
+            )
 
 
 class Trail:
@@ -218,17 +237,26 @@ def blueprint(eye=None):
         rrb.TimeSeriesView(origin=ENTITY_RATES, name="helix rates [Hz]"),
         rrb.TimeSeriesView(origin=ENTITY_HEADING, name="heading error [deg]"),
         rrb.TimeSeriesView(origin=ENTITY_DISTANCE, name="distance to goal [mm]"),
-        rrb.TimeSeriesView(origin="plots", contents=[f"/{ENTITY_KP}", f"/{ENTITY_KI}"],
-                           name="Kp [Hz], Ki [Hz/s]"),
+        rrb.TimeSeriesView(
+            origin="plots", contents=[f"/{ENTITY_KP}", f"/{ENTITY_KI}"], name="Kp [Hz], Ki [Hz/s]"
+        ),
         rrb.TextLogView(origin="log", name="stages and faults"),
         row_shares=[3, 2, 2, 2, 2],
     )
     return rrb.Blueprint(
         rrb.Horizontal(
-            rrb.Spatial3DView(origin="world", name="scene [m]", eye_controls=None if eye is None
-                              else rrb.EyeControls3D(kind=rrb.Eye3DKind.Orbital,
-                                                     position=eye[0], look_target=eye[1],
-                                                     eye_up=[0.0, 0.0, 1.0])),
+            rrb.Spatial3DView(
+                origin="world",
+                name="scene [m]",
+                eye_controls=None
+                if eye is None
+                else rrb.EyeControls3D(
+                    kind=rrb.Eye3DKind.Orbital,
+                    position=eye[0],
+                    look_target=eye[1],
+                    eye_up=[0.0, 0.0, 1.0],
+                ),
+            ),
             plots,
             column_shares=[3, 2],
         ),
@@ -279,21 +307,44 @@ class RerunScene:
             return
         rr = _rerun()
         rec, cfg = self.recording, self.config
-        rec.log(ENTITY_ROBOT, rr.Ellipsoids3D(
-            half_sizes=[[cfg.body_radius_m] * 3], colors=[_ROBOT_COLOR],
-            fill_mode=rr.components.FillMode.Solid), static=True)
+        rec.log(
+            ENTITY_ROBOT,
+            rr.Ellipsoids3D(
+                half_sizes=[[cfg.body_radius_m] * 3],
+                colors=[_ROBOT_COLOR],
+                fill_mode=rr.components.FillMode.Solid,
+            ),
+            static=True,
+        )
         for k, entity in enumerate(ENTITY_HELICES):
             curve = helix_curve_body(cfg, cfg.helix_offset_m * HELIX_OFFSETS_BODY[k])
-            rec.log(entity, rr.LineStrips3D([curve], radii=[cfg.helix_radius_m * 0.25],
-                                            colors=[RATE_SERIES_COLORS[k]],
-                                            labels=[f"helix {k + 1}"], show_labels=False),
-                    static=True)
-        rec.log(ENTITY_APPROACH, rr.Arrows3D(
-            vectors=[[cfg.approach_arrow_m, 0.0, 0.0]], colors=[_APPROACH_COLOR],
-            radii=[cfg.body_radius_m * 0.12], labels=["approach"], show_labels=False),
-            static=True)
-        rec.log(ENTITY_RATES, rr.SeriesLines(names=list(RATE_SERIES_NAMES),
-                                             colors=list(RATE_SERIES_COLORS)), static=True)
+            rec.log(
+                entity,
+                rr.LineStrips3D(
+                    [curve],
+                    radii=[cfg.helix_radius_m * 0.25],
+                    colors=[RATE_SERIES_COLORS[k]],
+                    labels=[f"helix {k + 1}"],
+                    show_labels=False,
+                ),
+                static=True,
+            )
+        rec.log(
+            ENTITY_APPROACH,
+            rr.Arrows3D(
+                vectors=[[cfg.approach_arrow_m, 0.0, 0.0]],
+                colors=[_APPROACH_COLOR],
+                radii=[cfg.body_radius_m * 0.12],
+                labels=["approach"],
+                show_labels=False,
+            ),
+            static=True,
+        )
+        rec.log(
+            ENTITY_RATES,
+            rr.SeriesLines(names=list(RATE_SERIES_NAMES), colors=list(RATE_SERIES_COLORS)),
+            static=True,
+        )
         rec.log(ENTITY_HEADING, rr.SeriesLines(names=["heading error [deg]"]), static=True)
         rec.log(ENTITY_DISTANCE, rr.SeriesLines(names=["distance to goal [mm]"]), static=True)
         rec.log(ENTITY_KP, rr.SeriesLines(names=["Kp [Hz]"]), static=True)
@@ -303,13 +354,26 @@ class RerunScene:
     def _log_truth_static(self) -> None:
         rr = _rerun()
         cfg = self.config
-        self.recording.log(ENTITY_TRUTH_BODY, rr.Ellipsoids3D(
-            half_sizes=[[cfg.body_radius_m] * 3], colors=[_TRUTH_COLOR],
-            fill_mode=rr.components.FillMode.MajorWireframe), static=True)
-        self.recording.log(ENTITY_TRUTH_APPROACH, rr.Arrows3D(
-            vectors=[[cfg.approach_arrow_m, 0.0, 0.0]], colors=[_TRUTH_COLOR],
-            radii=[cfg.body_radius_m * 0.08], labels=["true approach"], show_labels=False),
-            static=True)
+        self.recording.log(
+            ENTITY_TRUTH_BODY,
+            rr.Ellipsoids3D(
+                half_sizes=[[cfg.body_radius_m] * 3],
+                colors=[_TRUTH_COLOR],
+                fill_mode=rr.components.FillMode.MajorWireframe,
+            ),
+            static=True,
+        )
+        self.recording.log(
+            ENTITY_TRUTH_APPROACH,
+            rr.Arrows3D(
+                vectors=[[cfg.approach_arrow_m, 0.0, 0.0]],
+                colors=[_TRUTH_COLOR],
+                radii=[cfg.body_radius_m * 0.08],
+                labels=["true approach"],
+                show_labels=False,
+            ),
+            static=True,
+        )
         self._truth_static_logged = True
 
     # -- per message ---------------------------------------------------------------------
@@ -320,12 +384,21 @@ class RerunScene:
         self.set_time(stamp_ns)
         p = np.asarray(position_m, dtype=float)
         self._last_position = p
-        self.recording.log(ENTITY_ROBOT, rr.Transform3D(
-            translation=p, quaternion=rr.Quaternion(xyzw=np.asarray(orientation_xyzw, float))))
+        self.recording.log(
+            ENTITY_ROBOT,
+            rr.Transform3D(
+                translation=p, quaternion=rr.Quaternion(xyzw=np.asarray(orientation_xyzw, float))
+            ),
+        )
         if self.trail.add(p):
-            self.recording.log(ENTITY_TRAIL, rr.LineStrips3D(
-                [self.trail.points], radii=[self.config.body_radius_m * 0.1],
-                colors=[_TRAIL_COLOR]))
+            self.recording.log(
+                ENTITY_TRAIL,
+                rr.LineStrips3D(
+                    [self.trail.points],
+                    radii=[self.config.body_radius_m * 0.1],
+                    colors=[_TRAIL_COLOR],
+                ),
+            )
 
     def log_truth(self, stamp_ns: int, position_m, orientation_xyzw) -> None:
         """The true pose (only published when the sensor is noisy): a ghost body."""
@@ -333,12 +406,17 @@ class RerunScene:
         if not self._truth_static_logged:
             self._log_truth_static()
         self.set_time(stamp_ns)
-        self.recording.log(ENTITY_TRUTH, rr.Transform3D(
-            translation=np.asarray(position_m, dtype=float),
-            quaternion=rr.Quaternion(xyzw=np.asarray(orientation_xyzw, float))))
+        self.recording.log(
+            ENTITY_TRUTH,
+            rr.Transform3D(
+                translation=np.asarray(position_m, dtype=float),
+                quaternion=rr.Quaternion(xyzw=np.asarray(orientation_xyzw, float)),
+            ),
+        )
 
-    def log_goal(self, stamp_ns: int, position_m, approach, position_tolerance_m: float = 0.0
-                 ) -> None:
+    def log_goal(
+        self, stamp_ns: int, position_m, approach, position_tolerance_m: float = 0.0
+    ) -> None:
         """The goal position and its approach arrow (approach normalised here).
 
         The first goal also re-sends the blueprint with a 3-D eye framing the robot and the
@@ -350,16 +428,28 @@ class RerunScene:
         a = np.asarray(approach, dtype=float)
         a = a / np.linalg.norm(a)
         radius = max(position_tolerance_m, self.config.body_radius_m * 0.5)
-        self.recording.log(ENTITY_GOAL, rr.Points3D([p], radii=[radius], colors=[_GOAL_COLOR],
-                                                    labels=["goal"], show_labels=True))
-        self.recording.log(ENTITY_GOAL_APPROACH, rr.Arrows3D(
-            origins=[p], vectors=[a * self.config.approach_arrow_m], colors=[_GOAL_COLOR],
-            radii=[self.config.body_radius_m * 0.12], labels=["goal approach"],
-            show_labels=False))
+        self.recording.log(
+            ENTITY_GOAL,
+            rr.Points3D(
+                [p], radii=[radius], colors=[_GOAL_COLOR], labels=["goal"], show_labels=True
+            ),
+        )
+        self.recording.log(
+            ENTITY_GOAL_APPROACH,
+            rr.Arrows3D(
+                origins=[p],
+                vectors=[a * self.config.approach_arrow_m],
+                colors=[_GOAL_COLOR],
+                radii=[self.config.body_radius_m * 0.12],
+                labels=["goal approach"],
+                show_labels=False,
+            ),
+        )
         if not self._framed:
             start = self._last_position if self._last_position is not None else np.zeros(3)
-            self.recording.send_blueprint(blueprint(framing_eye(start, p)), make_active=True,
-                                          make_default=True)
+            self.recording.send_blueprint(
+                blueprint(framing_eye(start, p)), make_active=True, make_default=True
+            )
             self._framed = True
 
     def log_rates(self, stamp_ns: int, rates_hz) -> None:
@@ -368,9 +458,17 @@ class RerunScene:
         self.set_time(stamp_ns)
         self.recording.log(ENTITY_RATES, rr.Scalars(np.asarray(rates_hz, dtype=float)))
 
-    def log_state(self, stamp_ns: int, stage_name: str, heading_error_rad: float,
-                  distance_m: float, kp: float, ki: float, law: str = "",
-                  fault_reason: str = "") -> str | None:
+    def log_state(
+        self,
+        stamp_ns: int,
+        stage_name: str,
+        heading_error_rad: float,
+        distance_m: float,
+        kp: float,
+        ki: float,
+        law: str = "",
+        fault_reason: str = "",
+    ) -> str | None:
         """Controller state: the scalar plots, and a log entry on a stage change or fault.
 
         Returns the text of the ``log/stage`` entry written, or None if none was.
@@ -385,11 +483,18 @@ class RerunScene:
         faulted = stage_name == "FAULT"
         detail = None
         if stage_name != self._last_stage or (faulted and fault_reason != self._last_fault):
-            detail = (f"{stage_name}: {fault_reason}" if faulted else
-                      f"{stage_name} (law {law or '-'}, distance {distance_m * 1e3:.3f} mm, "
-                      f"heading error {math.degrees(heading_error_rad):.2f} deg)")
-            rec.log(ENTITY_STAGE_LOG, rr.TextLog(
-                detail, level=rr.TextLogLevel.ERROR if faulted else rr.TextLogLevel.INFO))
+            detail = (
+                f"{stage_name}: {fault_reason}"
+                if faulted
+                else f"{stage_name} (law {law or '-'}, distance {distance_m * 1e3:.3f} mm, "
+                f"heading error {math.degrees(heading_error_rad):.2f} deg)"
+            )
+            rec.log(
+                ENTITY_STAGE_LOG,
+                rr.TextLog(
+                    detail, level=rr.TextLogLevel.ERROR if faulted else rr.TextLogLevel.INFO
+                ),
+            )
         self._last_stage = stage_name
         self._last_fault = fault_reason if faulted else None
         return detail
@@ -411,9 +516,16 @@ def new_recording(application_id: str = APPLICATION_ID, recording_id: str | None
     return rr.RecordingStream(application_id, recording_id=recording_id)
 
 
-def attach_sinks(recording, sink: str, recording_path: str = "", connect_url: str = "",
-                 web_port: int = 9090, grpc_port: int = 9876, bind_ip: str = "127.0.0.1",
-                 memory_limit: str = "1GiB") -> dict[str, str]:
+def attach_sinks(
+    recording,
+    sink: str,
+    recording_path: str = "",
+    connect_url: str = "",
+    web_port: int = 9090,
+    grpc_port: int = 9876,
+    bind_ip: str = "127.0.0.1",
+    memory_limit: str = "1GiB",
+) -> dict[str, str]:
     """Point ``recording`` at its sink(s) and send the default blueprint with them.
 
     Parameters
@@ -448,8 +560,13 @@ def attach_sinks(recording, sink: str, recording_path: str = "", connect_url: st
         sinks.append(rr.FileSink(str(recording_path)))
         info["file"] = str(recording_path)
     if sink == "spawn":
-        rr.spawn(port=grpc_port, connect=False, server_memory_limit=memory_limit,
-                 hide_welcome_screen=True, recording=recording)
+        rr.spawn(
+            port=grpc_port,
+            connect=False,
+            server_memory_limit=memory_limit,
+            hide_welcome_screen=True,
+            recording=recording,
+        )
         url = f"rerun+http://127.0.0.1:{grpc_port}/proxy"
         sinks.append(rr.GrpcSink(url))
         info["grpc"] = url
@@ -458,8 +575,9 @@ def attach_sinks(recording, sink: str, recording_path: str = "", connect_url: st
         sinks.append(rr.GrpcSink(url))
         info["grpc"] = url
     elif sink == "serve":
-        sinks.append(rr.GrpcServerSink(bind_ip=bind_ip, port=grpc_port,
-                                       server_memory_limit=memory_limit))
+        sinks.append(
+            rr.GrpcServerSink(bind_ip=bind_ip, port=grpc_port, server_memory_limit=memory_limit)
+        )
         host = "127.0.0.1" if bind_ip in ("0.0.0.0", "") else bind_ip
         url = f"rerun+http://{host}:{grpc_port}/proxy"
         info["grpc"] = url

@@ -23,9 +23,16 @@ import sys
 import time
 
 from helix_control.mission import LAWS, MISSION_PARAMETERS, MODES
-from helix_sim.cli import Parser, UsageError, parse_overrides
-from helix_sim.experiments import (CASE_NAMES, CASES, CONTROL_PERIOD_S, resolve,
-                                   resolve_random, run_random, run_setup)
+from helix_core.cli import Parser, UsageError, parse_overrides
+from helix_experiments.experiments import (
+    CASE_NAMES,
+    CASES,
+    CONTROL_PERIOD_S,
+    resolve,
+    resolve_random,
+    run_random,
+    run_setup,
+)
 from helix_sim.params import PARAMETERS
 
 
@@ -37,32 +44,48 @@ def _epilog() -> str:
     lines.append("mission parameters (--param NAME=VALUE):")
     for spec in MISSION_PARAMETERS:
         unit = f" [{spec.unit}]" if spec.unit else ""
-        lines.append(f"  {spec.name:<28} default {spec.default!s:<22.22} {spec.description}"
-                     f"{unit}")
+        lines.append(f"  {spec.name:<28} default {spec.default!s:<22.22} {spec.description}{unit}")
     lines.append("")
     lines.append("plant parameters (--param NAME=VALUE; vectors as X,Y,Z):")
     for spec in PARAMETERS:
         unit = f" [{spec.unit}]" if spec.unit else ""
-        lines.append(f"  {spec.name:<28} default {spec.default!s:<22.22} {spec.description}"
-                     f"{unit}")
+        lines.append(f"  {spec.name:<28} default {spec.default!s:<22.22} {spec.description}{unit}")
     return "\n".join(lines)
 
 
 def _build_parser() -> argparse.ArgumentParser:
-    parser = Parser(prog="experiment",
-                     description="Run a closed-loop case of the paper headless (plant + "
-                                 "controller core, no ROS) and print its metrics.",
-                     epilog=_epilog(), formatter_class=argparse.RawDescriptionHelpFormatter)
-    parser.add_argument("case", choices=CASE_NAMES, metavar="CASE",
-                        help=f"one of {', '.join(CASE_NAMES)}")
+    parser = Parser(
+        prog="experiment",
+        description="Run a closed-loop case of the paper headless (plant + "
+        "controller core, no ROS) and print its metrics.",
+        epilog=_epilog(),
+        formatter_class=argparse.RawDescriptionHelpFormatter,
+    )
+    parser.add_argument(
+        "case", choices=CASE_NAMES, metavar="CASE", help=f"one of {', '.join(CASE_NAMES)}"
+    )
     parser.add_argument("--law", choices=LAWS, help="orientation law (default: the case's)")
     parser.add_argument("--mode", choices=MODES, help="mission mode (default: steer)")
-    parser.add_argument("--param", action="append", default=[], metavar="NAME=VALUE",
-                        help="plant or mission parameter override (repeatable)")
-    parser.add_argument("--duration", type=float, metavar="S",
-                        help="simulated time (rotation) or time limit (mission) [s]")
-    parser.add_argument("--dt", type=float, default=CONTROL_PERIOD_S, metavar="S",
-                        help=f"control period [s] (default {CONTROL_PERIOD_S})")
+    parser.add_argument(
+        "--param",
+        action="append",
+        default=[],
+        metavar="NAME=VALUE",
+        help="plant or mission parameter override (repeatable)",
+    )
+    parser.add_argument(
+        "--duration",
+        type=float,
+        metavar="S",
+        help="simulated time (rotation) or time limit (mission) [s]",
+    )
+    parser.add_argument(
+        "--dt",
+        type=float,
+        default=CONTROL_PERIOD_S,
+        metavar="S",
+        help=f"control period [s] (default {CONTROL_PERIOD_S})",
+    )
     parser.add_argument("--count", type=int, default=500, help="random: number of runs")
     parser.add_argument("--seed", type=int, default=0, help="random: seed of the orientations")
     parser.add_argument("--json", action="store_true", help="one JSON object instead of a table")
@@ -99,8 +122,14 @@ def run(args) -> dict:
         if args.count <= 0:
             raise UsageError("--count must be positive")
         params, sim = resolve_random(args.law, args.mode, overrides)
-        result = run_random(params, sim, count=args.count, seed=args.seed,
-                            duration_s=args.duration or 20.0, dt_s=args.dt)
+        result = run_random(
+            params,
+            sim,
+            count=args.count,
+            seed=args.seed,
+            duration_s=args.duration or 20.0,
+            dt_s=args.dt,
+        )
     else:
         setup = resolve(args.case, args.law, args.mode, overrides, dt_s=args.dt)
         _, result = run_setup(setup, args.duration)

@@ -18,7 +18,7 @@ callback is logged (throttled) and the thread carries on with the next message.
 from __future__ import annotations
 
 import threading
-from typing import Callable
+from collections.abc import Callable
 
 from rclpy.callback_groups import CallbackGroup
 from rclpy.guard_condition import GuardCondition
@@ -50,17 +50,26 @@ class DedicatedSubscription:
     the message (its serialized bytes when ``raw``). The thread starts at once.
     """
 
-    def __init__(self, node: Node, msg_type, topic: str, callback: Callable[[object], None],
-                 qos_profile: QoSProfile, *, raw: bool = False):
+    def __init__(
+        self,
+        node: Node,
+        msg_type,
+        topic: str,
+        callback: Callable[[object], None],
+        qos_profile: QoSProfile,
+        *,
+        raw: bool = False,
+    ):
         self._node = node
         self._callback = callback
         self._subscription = node.create_subscription(
-            msg_type, topic, callback, qos_profile, callback_group=_NoExecutorGroup(),
-            raw=raw)
+            msg_type, topic, callback, qos_profile, callback_group=_NoExecutorGroup(), raw=raw
+        )
         self._wake = GuardCondition(None, None, context=node.context)
         self._stopping = threading.Event()
-        self._thread = threading.Thread(target=self._run, name=f"{node.get_name()}:{topic}",
-                                        daemon=True)
+        self._thread = threading.Thread(
+            target=self._run, name=f"{node.get_name()}:{topic}", daemon=True
+        )
         node.context.on_shutdown(self._request_stop)
         self._thread.start()
 
@@ -99,13 +108,15 @@ class DedicatedSubscription:
                     wait_set.wait(_WAIT_TIMEOUT_NS)
                     if self._stopping.is_set() or not wait_set.is_ready("subscription", 0):
                         continue
-                    taken = subscription.handle.take_message(subscription.msg_type,
-                                                             subscription.raw)
+                    taken = subscription.handle.take_message(
+                        subscription.msg_type, subscription.raw
+                    )
             except Exception:  # destroyed handle or shut-down context: nothing left to serve
                 if not self._stopping.is_set() and context.ok():
                     self._node.get_logger().error(
                         f"the thread serving '{subscription.topic_name}' stopped on an error",
-                        throttle_duration_sec=1.0)
+                        throttle_duration_sec=1.0,
+                    )
                 return
             if taken is None:
                 continue
@@ -114,4 +125,5 @@ class DedicatedSubscription:
             except Exception as error:  # a bug in the callback must not end the thread
                 self._node.get_logger().error(
                     f"'{subscription.topic_name}' callback raised {error!r}",
-                    throttle_duration_sec=1.0)
+                    throttle_duration_sec=1.0,
+                )

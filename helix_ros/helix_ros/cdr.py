@@ -64,7 +64,7 @@ def read_pose_stamped(data: bytes) -> PoseFields:
     if length < 1 or len(data) < doubles_start + doubles.size or data[text_end - 1] != 0:
         raise ValueError(f"malformed PoseStamped: {len(data)} bytes, frame_id length {length}")
     try:
-        frame_id = bytes(data[text_start:text_end - 1]).decode("utf-8")
+        frame_id = bytes(data[text_start : text_end - 1]).decode("utf-8")
     except UnicodeDecodeError as error:
         raise ValueError(f"PoseStamped frame_id is not UTF-8: {error}") from None
     values = doubles.unpack_from(data, doubles_start)
@@ -86,7 +86,7 @@ class TrailingDoubles:
         if not template.endswith(tail) or len(template) < _HEADER_SIZE + len(tail):
             raise ValueError("the template does not end in the sentinel values")
         self._values = values
-        self._prefix = bytes(template[:-len(tail)])
+        self._prefix = bytes(template[: -len(tail)])
 
     def pack(self, values) -> bytes:
         """The message with ``values`` (exactly as many as the sentinel had) as the array."""

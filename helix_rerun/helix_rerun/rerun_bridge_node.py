@@ -11,7 +11,7 @@ Subscribes (relative names; the graph runs in ``/helix``)::
 Every message is logged at its header stamp on the ``ros_time`` timeline (set in each callback;
 Rerun's time is per thread). ``flagella_rates`` has no header: it is logged at the node clock's
 time of arrival (simulated time with ``use_sim_time``). A zero stamp is replaced the same way.
-What is logged where is in :mod:`helix_control.rerun_scene`.
+What is logged where is in :mod:`helix_rerun.rerun_scene`.
 
 Parameters (read-only after start)
 ----------------------------------
@@ -41,7 +41,7 @@ before the process exits.
 
 Example::
 
-    helix run helix_control rerun_bridge --ros-args -r __ns:=/helix -p use_sim_time:=true \\
+    helix run helix_rerun rerun_bridge --ros-args -r __ns:=/helix -p use_sim_time:=true \\
         -p sink:=save -p recording_path:=out/run.rrd
 """
 
@@ -52,19 +52,26 @@ import os
 import sys
 
 from geometry_msgs.msg import PoseStamped
-from helix_msgs.msg import ControllerState
-from helix_msgs.msg import Goal as GoalMsg
 from rcl_interfaces.msg import ParameterDescriptor, SetParametersResult
 from rclpy.node import Node
 from rclpy.qos import QoSProfile
 from std_msgs.msg import Float64MultiArray
 
-from helix_control.conversions import goal_from_msg, pose_from_msg, rates_from_msg
+from helix_control.conversions import goal_from_msg
 from helix_control.mission import Stage
-from helix_control.node_main import run_node
-from helix_control.qos import GOAL_QOS, POSE_QOS, RATES_QOS, STATE_QOS
-from helix_control.rerun_scene import (SINKS, TIME_KINDS, RerunScene, SceneConfig,
-                                       attach_sinks, new_recording)
+from helix_msgs.msg import ControllerState
+from helix_msgs.msg import Goal as GoalMsg
+from helix_rerun.rerun_scene import (
+    SINKS,
+    TIME_KINDS,
+    RerunScene,
+    SceneConfig,
+    attach_sinks,
+    new_recording,
+)
+from helix_ros.messages import pose_from_msg, rates_from_msg
+from helix_ros.node_main import run_node
+from helix_ros.qos import GOAL_QOS, POSE_QOS, RATES_QOS, STATE_QOS
 
 SINK_CHOICES = ("auto",) + SINKS
 TIME_KIND_CHOICES = ("auto",) + TIME_KINDS
@@ -76,15 +83,19 @@ RECORDER_DEPTH = 1000
 
 
 def recorder_qos(profile, depth: int = RECORDER_DEPTH):
-    """``profile`` (one of :mod:`helix_control.qos`) with a deeper history for a recorder.
+    """``profile`` (one of :mod:`helix_ros.qos`) with a deeper history for a recorder.
 
     The control loop wants the newest sample (small depth); the bridge wants every sample:
     a deep reader queue lets DDS keep receiving while the Python executor is busy, so a
     loaded machine delays the recording instead of thinning it. Compatibility is unchanged
     (same reliability and durability).
     """
-    return QoSProfile(history=profile.history, depth=max(profile.depth, depth),
-                      reliability=profile.reliability, durability=profile.durability)
+    return QoSProfile(
+        history=profile.history,
+        depth=max(profile.depth, depth),
+        reliability=profile.reliability,
+        durability=profile.durability,
+    )
 
 
 def _stamp_ns(stamp) -> int:
@@ -98,27 +109,60 @@ class RerunBridge(Node):
     def __init__(self, **kwargs):
         super().__init__("rerun_bridge", **kwargs)
         read_only = dict(read_only=True)
-        self.declare_parameter("sink", "auto", ParameterDescriptor(
-            description=f"one of {', '.join(SINK_CHOICES)}", **read_only))
-        self.declare_parameter("recording_path", "", ParameterDescriptor(
-            description=".rrd path ('' = helix.rrd for save, none otherwise)", **read_only))
-        self.declare_parameter("connect_url", "", ParameterDescriptor(
-            description="connect: viewer URL", **read_only))
-        self.declare_parameter("web_port", 9090, ParameterDescriptor(
-            description="serve: web viewer HTTP port", **read_only))
-        self.declare_parameter("grpc_port", 9876, ParameterDescriptor(
-            description="serve: gRPC port; spawn: viewer port", **read_only))
-        self.declare_parameter("serve_bind_ip", "127.0.0.1", ParameterDescriptor(
-            description="serve: gRPC bind address", **read_only))
-        self.declare_parameter("memory_limit", "1GiB", ParameterDescriptor(
-            description="serve/spawn: server buffer for late viewers", **read_only))
-        self.declare_parameter("trail_max_points", 2000, ParameterDescriptor(
-            description="trail bound [points]", **read_only))
-        self.declare_parameter("trail_min_step_m", 1.0e-4, ParameterDescriptor(
-            description="trail decimation step [m]", **read_only))
-        self.declare_parameter("time_kind", "auto", ParameterDescriptor(
-            description=f"ros_time timeline: one of {', '.join(TIME_KIND_CHOICES)}",
-            **read_only))
+        self.declare_parameter(
+            "sink",
+            "auto",
+            ParameterDescriptor(description=f"one of {', '.join(SINK_CHOICES)}", **read_only),
+        )
+        self.declare_parameter(
+            "recording_path",
+            "",
+            ParameterDescriptor(
+                description=".rrd path ('' = helix.rrd for save, none otherwise)", **read_only
+            ),
+        )
+        self.declare_parameter(
+            "connect_url", "", ParameterDescriptor(description="connect: viewer URL", **read_only)
+        )
+        self.declare_parameter(
+            "web_port",
+            9090,
+            ParameterDescriptor(description="serve: web viewer HTTP port", **read_only),
+        )
+        self.declare_parameter(
+            "grpc_port",
+            9876,
+            ParameterDescriptor(description="serve: gRPC port; spawn: viewer port", **read_only),
+        )
+        self.declare_parameter(
+            "serve_bind_ip",
+            "127.0.0.1",
+            ParameterDescriptor(description="serve: gRPC bind address", **read_only),
+        )
+        self.declare_parameter(
+            "memory_limit",
+            "1GiB",
+            ParameterDescriptor(
+                description="serve/spawn: server buffer for late viewers", **read_only
+            ),
+        )
+        self.declare_parameter(
+            "trail_max_points",
+            2000,
+            ParameterDescriptor(description="trail bound [points]", **read_only),
+        )
+        self.declare_parameter(
+            "trail_min_step_m",
+            1.0e-4,
+            ParameterDescriptor(description="trail decimation step [m]", **read_only),
+        )
+        self.declare_parameter(
+            "time_kind",
+            "auto",
+            ParameterDescriptor(
+                description=f"ros_time timeline: one of {', '.join(TIME_KIND_CHOICES)}", **read_only
+            ),
+        )
         self.add_on_set_parameters_callback(self.parameters_callback)
 
         get = lambda name: self.get_parameter(name).value  # noqa: E731
@@ -126,53 +170,68 @@ class RerunBridge(Node):
         if sink not in SINK_CHOICES:
             raise ValueError(f"sink must be one of {', '.join(SINK_CHOICES)}, got {sink!r}")
         if sink == "auto":
-            sink = "spawn" if os.environ.get("DISPLAY") or os.environ.get("WAYLAND_DISPLAY") \
+            sink = (
+                "spawn"
+                if os.environ.get("DISPLAY") or os.environ.get("WAYLAND_DISPLAY")
                 else "save"
+            )
         time_kind = get("time_kind")
         if time_kind not in TIME_KIND_CHOICES:
-            raise ValueError(f"time_kind must be one of {', '.join(TIME_KIND_CHOICES)}, "
-                             f"got {time_kind!r}")
+            raise ValueError(
+                f"time_kind must be one of {', '.join(TIME_KIND_CHOICES)}, got {time_kind!r}"
+            )
         if time_kind == "auto":
             time_kind = "duration" if get("use_sim_time") else "timestamp"
         for name in ("web_port", "grpc_port"):
             if not 0 < get(name) < 65536:
                 raise ValueError(f"{name} must be a TCP port, got {get(name)!r}")
-        config = SceneConfig(trail_max_points=get("trail_max_points"),
-                             trail_min_step_m=float(get("trail_min_step_m")),
-                             time_kind=time_kind)
+        config = SceneConfig(
+            trail_max_points=get("trail_max_points"),
+            trail_min_step_m=float(get("trail_min_step_m")),
+            time_kind=time_kind,
+        )
         path = get("recording_path") or (DEFAULT_RECORDING_PATH if sink == "save" else "")
         if path:
             directory = os.path.dirname(os.path.abspath(path))
             os.makedirs(directory, exist_ok=True)
 
         self._recording = new_recording()
-        self.sink_info = attach_sinks(self._recording, sink, path, get("connect_url"),
-                                      get("web_port"), get("grpc_port"), get("serve_bind_ip"),
-                                      get("memory_limit"))
+        self.sink_info = attach_sinks(
+            self._recording,
+            sink,
+            path,
+            get("connect_url"),
+            get("web_port"),
+            get("grpc_port"),
+            get("serve_bind_ip"),
+            get("memory_limit"),
+        )
         self.scene = RerunScene(self._recording, config)
         self.scene.log_static()
         self._closed = False
         self.skipped_messages = 0
         #: Messages logged so far, per topic (``pose``, ``goal``, ...).
-        self.logged = dict.fromkeys(("pose", "pose_truth", "goal", "flagella_rates",
-                                     "controller_state"), 0)
+        self.logged = dict.fromkeys(
+            ("pose", "pose_truth", "goal", "flagella_rates", "controller_state"), 0
+        )
 
         self.pose_subscription = self.create_subscription(
-            PoseStamped, "pose", self.pose_callback, recorder_qos(POSE_QOS))
+            PoseStamped, "pose", self.pose_callback, recorder_qos(POSE_QOS)
+        )
         self.truth_subscription = self.create_subscription(
-            PoseStamped, "pose_truth", self.truth_callback,
-            recorder_qos(POSE_QOS))
+            PoseStamped, "pose_truth", self.truth_callback, recorder_qos(POSE_QOS)
+        )
         self.goal_subscription = self.create_subscription(
-            GoalMsg, "goal", self.goal_callback, GOAL_QOS)
+            GoalMsg, "goal", self.goal_callback, GOAL_QOS
+        )
         self.rates_subscription = self.create_subscription(
-            Float64MultiArray, "flagella_rates", self.rates_callback,
-            recorder_qos(RATES_QOS))
+            Float64MultiArray, "flagella_rates", self.rates_callback, recorder_qos(RATES_QOS)
+        )
         self.state_subscription = self.create_subscription(
-            ControllerState, "controller_state", self.state_callback,
-            recorder_qos(STATE_QOS))
+            ControllerState, "controller_state", self.state_callback, recorder_qos(STATE_QOS)
+        )
         where = ", ".join(f"{k} {v}" for k, v in self.sink_info.items()) or "nowhere"
-        self.get_logger().info(f"rerun bridge: sink {sink} ({where}); ros_time is a "
-                               f"{time_kind}")
+        self.get_logger().info(f"rerun bridge: sink {sink} ({where}); ros_time is a {time_kind}")
 
     def parameters_callback(self, parameters):
         # Every bridge parameter is read-only (the sink is fixed at start); rclpy rejects
@@ -192,11 +251,15 @@ class RerunBridge(Node):
 
     def _skip(self, topic: str, reason: str) -> None:
         self.skipped_messages += 1
-        self.get_logger().warn(f"skipped a bad {topic} message ({self.skipped_messages} so "
-                               f"far): {reason}", throttle_duration_sec=_WARN_THROTTLE_S)
+        self.get_logger().warn(
+            f"skipped a bad {topic} message ({self.skipped_messages} so far): {reason}",
+            throttle_duration_sec=_WARN_THROTTLE_S,
+        )
         if self.skipped_messages <= 10 or self.skipped_messages % 100 == 0:
-            self.scene.log_note(self.get_clock().now().nanoseconds,
-                                f"skipped bad {topic} message #{self.skipped_messages}: {reason}")
+            self.scene.log_note(
+                self.get_clock().now().nanoseconds,
+                f"skipped bad {topic} message #{self.skipped_messages}: {reason}",
+            )
 
     # -- callbacks -----------------------------------------------------------------------
 
@@ -224,8 +287,12 @@ class RerunBridge(Node):
         except ValueError as error:
             self._skip("goal", str(error))
             return
-        self.scene.log_goal(self._time_ns(msg.header.stamp), goal.position_m, goal.approach,
-                            goal.position_tolerance_m)
+        self.scene.log_goal(
+            self._time_ns(msg.header.stamp),
+            goal.position_m,
+            goal.approach,
+            goal.position_tolerance_m,
+        )
         self._count("goal")
 
     def rates_callback(self, msg: Float64MultiArray) -> None:
@@ -245,13 +312,22 @@ class RerunBridge(Node):
             return
         numbers = (msg.heading_error_rad, msg.distance_m, msg.kp, msg.ki)
         if not all(math.isfinite(v) for v in numbers):
-            self._skip("controller_state", f"non-finite heading error, distance or gains "
-                                           f"{[float(v) for v in numbers]}")
+            self._skip(
+                "controller_state",
+                f"non-finite heading error, distance or gains {[float(v) for v in numbers]}",
+            )
             return
         stamp_ns = self._time_ns(msg.header.stamp)
-        entry = self.scene.log_state(stamp_ns, stage_name, msg.heading_error_rad,
-                                     msg.distance_m, msg.kp, msg.ki, law=msg.law,
-                                     fault_reason=msg.fault_reason)
+        entry = self.scene.log_state(
+            stamp_ns,
+            stage_name,
+            msg.heading_error_rad,
+            msg.distance_m,
+            msg.kp,
+            msg.ki,
+            law=msg.law,
+            fault_reason=msg.fault_reason,
+        )
         self._count("controller_state")
         if entry is not None:  # logged after the entry is in the recording
             self.get_logger().info(f"stage at {stamp_ns * 1e-9:.3f} s: {entry}")

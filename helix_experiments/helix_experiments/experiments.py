@@ -21,9 +21,15 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from helix_control.geometry import heading_error_rad, helix_errors
-from helix_control.mission import (Goal, Mission, MissionParams, Stage, build_law,
-                                   mission_params_from_overrides)
-from helix_control.rotations import matrix_from_x_axis, matrix_to_quat, quat_to_matrix
+from helix_control.mission import (
+    Goal,
+    Mission,
+    MissionParams,
+    Stage,
+    build_law,
+    mission_params_from_overrides,
+)
+from helix_core.rotations import matrix_from_x_axis, matrix_to_quat, quat_to_matrix
 from helix_sim.params import SimConfig, config_from_overrides
 from helix_sim.plant import Plant
 
@@ -74,20 +80,55 @@ class Case:
 PITCH_DISTURBANCE = (("disturbance_omega_radps", (0.0, 0.05, 0.0)),)
 _DIAGONAL = (-_INV_SQRT3, _INV_SQRT3, _INV_SQRT3)
 
-CASES: dict[str, Case] = {case.name: case for case in (
-    Case("fig3", "rotation", "p", (1.0, 0.0, 0.0), _DIAGONAL, sim_overrides=PITCH_DISTURBANCE,
-         description="P only, [1,0,0] -> [-1,1,1]/sqrt3, 0.05 rad/s pitch disturbance"),
-    Case("fig4", "rotation", "fuzzy_pi", (1.0, 0.0, 0.0), (-1.0, 0.0, 0.0),
-         description="fuzzy-PI at every angle, [1,0,0] -> [-1,0,0] (180 degrees)"),
-    Case("fig5a", "rotation", "proposed", (1.0, 0.0, 0.0), _DIAGONAL,
-         sim_overrides=PITCH_DISTURBANCE,
-         description="proposed, [1,0,0] -> [-1,1,1]/sqrt3, 0.05 rad/s pitch disturbance"),
-    Case("fig5b", "rotation", "proposed", (1.0, 0.0, 0.0), (-1.0, 0.0, 0.0),
-         description="proposed, [1,0,0] -> [-1,0,0] (180 degrees, through a singularity)"),
-    Case("fig6", "mission", "proposed", (1.0, 0.0, 0.0), (4.0 / 9.0, 7.0 / 9.0, -4.0 / 9.0),
-         goal_position_m=(-0.010, -0.015, 0.020), duration_s=60.0,
-         description="5-DOF mission: [0,0,0] mm -> [-10,-15,20] mm, [1,0,0] -> [4,7,-4]/9"),
-)}
+CASES: dict[str, Case] = {
+    case.name: case
+    for case in (
+        Case(
+            "fig3",
+            "rotation",
+            "p",
+            (1.0, 0.0, 0.0),
+            _DIAGONAL,
+            sim_overrides=PITCH_DISTURBANCE,
+            description="P only, [1,0,0] -> [-1,1,1]/sqrt3, 0.05 rad/s pitch disturbance",
+        ),
+        Case(
+            "fig4",
+            "rotation",
+            "fuzzy_pi",
+            (1.0, 0.0, 0.0),
+            (-1.0, 0.0, 0.0),
+            description="fuzzy-PI at every angle, [1,0,0] -> [-1,0,0] (180 degrees)",
+        ),
+        Case(
+            "fig5a",
+            "rotation",
+            "proposed",
+            (1.0, 0.0, 0.0),
+            _DIAGONAL,
+            sim_overrides=PITCH_DISTURBANCE,
+            description="proposed, [1,0,0] -> [-1,1,1]/sqrt3, 0.05 rad/s pitch disturbance",
+        ),
+        Case(
+            "fig5b",
+            "rotation",
+            "proposed",
+            (1.0, 0.0, 0.0),
+            (-1.0, 0.0, 0.0),
+            description="proposed, [1,0,0] -> [-1,0,0] (180 degrees, through a singularity)",
+        ),
+        Case(
+            "fig6",
+            "mission",
+            "proposed",
+            (1.0, 0.0, 0.0),
+            (4.0 / 9.0, 7.0 / 9.0, -4.0 / 9.0),
+            goal_position_m=(-0.010, -0.015, 0.020),
+            duration_s=60.0,
+            description="5-DOF mission: [0,0,0] mm -> [-10,-15,20] mm, [1,0,0] -> [4,7,-4]/9",
+        ),
+    )
+}
 CASE_NAMES = tuple(CASES) + ("random",)
 
 
@@ -112,18 +153,36 @@ class Trace:
 
     def arrays(self) -> dict[str, np.ndarray]:
         """The numeric columns as numpy arrays."""
-        return {name: np.asarray(getattr(self, name), dtype=float)
-                for name in ("time_s", "position_m", "approach", "rates_hz",
-                             "heading_error_rad", "approach_error_rad", "kp", "ki", "stage")}
+        return {
+            name: np.asarray(getattr(self, name), dtype=float)
+            for name in (
+                "time_s",
+                "position_m",
+                "approach",
+                "rates_hz",
+                "heading_error_rad",
+                "approach_error_rad",
+                "kp",
+                "ki",
+                "stage",
+            )
+        }
 
 
 def _start_quaternion(approach) -> np.ndarray:
     return matrix_to_quat(matrix_from_x_axis(approach))
 
 
-def run_rotation(law_params: MissionParams, sim: SimConfig, start_orientation_xyzw,
-                 target_approach, duration_s: float, dt_s: float = CONTROL_PERIOD_S,
-                 stop_band_rad: float | None = None, stop_hold_s: float = 2.0) -> Trace:
+def run_rotation(
+    law_params: MissionParams,
+    sim: SimConfig,
+    start_orientation_xyzw,
+    target_approach,
+    duration_s: float,
+    dt_s: float = CONTROL_PERIOD_S,
+    stop_band_rad: float | None = None,
+    stop_hold_s: float = 2.0,
+) -> Trace:
     """Pure rotation under ``law_params.law`` toward ``target_approach`` for ``duration_s``.
 
     If ``stop_band_rad`` is given the run ends early once the heading error has stayed
@@ -166,8 +225,14 @@ def run_rotation(law_params: MissionParams, sim: SimConfig, start_orientation_xy
     return trace
 
 
-def run_mission(params: MissionParams, sim: SimConfig, start_orientation_xyzw,
-                goal: Goal, duration_s: float, dt_s: float = CONTROL_PERIOD_S) -> Trace:
+def run_mission(
+    params: MissionParams,
+    sim: SimConfig,
+    start_orientation_xyzw,
+    goal: Goal,
+    duration_s: float,
+    dt_s: float = CONTROL_PERIOD_S,
+) -> Trace:
     """The staged mission from the origin until HOLD (or ``duration_s``)."""
     mission = Mission(params)
     plant = Plant(sim, initial_orientation_xyzw=start_orientation_xyzw)
@@ -176,8 +241,7 @@ def run_mission(params: MissionParams, sim: SimConfig, start_orientation_xyzw,
     steps = int(round(duration_s / dt_s))
     for k in range(steps + 1):
         measurement = plant.measure()
-        out = mission.update(plant.time_s, measurement.position_m,
-                             measurement.orientation_xyzw)
+        out = mission.update(plant.time_s, measurement.position_m, measurement.orientation_xyzw)
         true_rotation = plant.rotation
         trace.time_s.append(plant.time_s)
         trace.position_m.append(plant.position_m)
@@ -221,7 +285,7 @@ def _overshoot_deg(approach: np.ndarray, target: np.ndarray) -> float:
     if clear.size == 0:
         return 0.0
     axis = cross[clear[0]] / lengths[clear[0]]
-    signed = np.arcsin(np.clip(cross[clear[0]:] @ axis, -1.0, 1.0))
+    signed = np.arcsin(np.clip(cross[clear[0] :] @ axis, -1.0, 1.0))
     return float(max(0.0, -math.degrees(float(signed.min()))))
 
 
@@ -231,8 +295,9 @@ def _round(value, digits: int = 6):
     return float(f"{value:.{digits}g}")
 
 
-def trace_metrics(trace: Trace, target_approach, goal_position_m=None,
-                  angle_tolerance_rad: float | None = None) -> dict[str, object]:
+def trace_metrics(
+    trace: Trace, target_approach, goal_position_m=None, angle_tolerance_rad: float | None = None
+) -> dict[str, object]:
     """The metrics of one run.
 
     For a rotation run the orientation metrics cover the whole run; for a mission they cover
@@ -270,8 +335,9 @@ def trace_metrics(trace: Trace, target_approach, goal_position_m=None,
         stage_times[name] = stage_times.get(name, 0.0) + float(dt[k])
     final_position_error = None
     if goal_position_m is not None:
-        final_position_error = float(np.linalg.norm(a["position_m"][-1]
-                                                    - np.asarray(goal_position_m)))
+        final_position_error = float(
+            np.linalg.norm(a["position_m"][-1] - np.asarray(goal_position_m))
+        )
     effort = float(np.sum(np.abs(a["rates_hz"][:-1]).sum(axis=1) * dt)) if dt.size else 0.0
     tail = t >= t[-1] - 2.0
     tolerance_deg = None if angle_tolerance_rad is None else math.degrees(angle_tolerance_rad)
@@ -280,17 +346,22 @@ def trace_metrics(trace: Trace, target_approach, goal_position_m=None,
         total = float(t[hold[0]]) if hold.size else None
         converged = total is not None
     else:
-        total = (_settling_time(t, np.degrees(a["approach_error_rad"]), tolerance_deg)
-                 if tolerance_deg is not None else None)
-        converged = _settling_time(t, np.degrees(a["approach_error_rad"]),
-                                   CONVERGED_BAND_DEG) is not None
+        total = (
+            _settling_time(t, np.degrees(a["approach_error_rad"]), tolerance_deg)
+            if tolerance_deg is not None
+            else None
+        )
+        converged = (
+            _settling_time(t, np.degrees(a["approach_error_rad"]), CONVERGED_BAND_DEG) is not None
+        )
     return {
         "rise_time_s": _round(rise),
         "settling_time_s": _round(_settling_time(t_seg, err_deg, SETTLING_BAND_DEG)),
         "time_to_0p1_deg_s": _round(_settling_time(t_seg, err_deg, CONVERGED_BAND_DEG)),
         "final_heading_error_deg": _round(float(err_deg[-1])),
-        "steady_state_error_deg": None if mission else _round(float(
-            np.degrees(np.mean(a["approach_error_rad"][tail])))),
+        "steady_state_error_deg": None
+        if mission
+        else _round(float(np.degrees(np.mean(a["approach_error_rad"][tail])))),
         "overshoot_deg": _round(_overshoot_deg(a["approach"][start:], target)),
         "stage_times_s": {name: _round(value) for name, value in stage_times.items()},
         "final_position_error_m": _round(final_position_error),
@@ -313,9 +384,11 @@ def split_overrides(overrides: Mapping[str, object]) -> tuple[dict, dict]:
     mission_names = {spec.name for spec in MISSION_PARAMETERS}
     unknown = sorted(set(overrides) - sim_names - mission_names)
     if unknown:
-        raise ValueError(f"unknown parameter(s) {', '.join(unknown)}; plant: "
-                         f"{', '.join(sorted(sim_names))}; mission: "
-                         f"{', '.join(sorted(mission_names))}")
+        raise ValueError(
+            f"unknown parameter(s) {', '.join(unknown)}; plant: "
+            f"{', '.join(sorted(sim_names))}; mission: "
+            f"{', '.join(sorted(mission_names))}"
+        )
     sim = {k: v for k, v in overrides.items() if k in sim_names}
     mission = {k: v for k, v in overrides.items() if k in mission_names}
     return sim, mission
@@ -331,9 +404,13 @@ class Setup:
     dt_s: float = CONTROL_PERIOD_S
 
 
-def resolve(case_name: str, law: str | None = None, mode: str | None = None,
-            overrides: Mapping[str, object] | None = None,
-            dt_s: float = CONTROL_PERIOD_S) -> Setup:
+def resolve(
+    case_name: str,
+    law: str | None = None,
+    mode: str | None = None,
+    overrides: Mapping[str, object] | None = None,
+    dt_s: float = CONTROL_PERIOD_S,
+) -> Setup:
     """Case defaults, then ``--law``/``--mode``, then ``--param`` overrides."""
     if case_name not in CASES:
         raise ValueError(f"unknown case {case_name!r}; known: {', '.join(CASE_NAMES)}")
@@ -357,15 +434,17 @@ def run_setup(setup: Setup, duration_s: float | None = None) -> tuple[Trace, dic
     if case.kind == "mission":
         goal = Goal(np.array(case.goal_position_m), np.array(case.target_approach))
         trace = run_mission(setup.params, setup.sim, q0, goal, duration, setup.dt_s)
-        metrics = trace_metrics(trace, case.target_approach, case.goal_position_m,
-                                setup.params.angle_tolerance_rad)
+        metrics = trace_metrics(
+            trace, case.target_approach, case.goal_position_m, setup.params.angle_tolerance_rad
+        )
     else:
-        trace = run_rotation(setup.params, setup.sim, q0, case.target_approach, duration,
-                             setup.dt_s)
-        metrics = trace_metrics(trace, case.target_approach, (0.0, 0.0, 0.0),
-                                setup.params.angle_tolerance_rad)
-    metrics = {"case": case.name, "law": setup.params.law, "mode": setup.params.mode,
-               **metrics}
+        trace = run_rotation(
+            setup.params, setup.sim, q0, case.target_approach, duration, setup.dt_s
+        )
+        metrics = trace_metrics(
+            trace, case.target_approach, (0.0, 0.0, 0.0), setup.params.angle_tolerance_rad
+        )
+    metrics = {"case": case.name, "law": setup.params.law, "mode": setup.params.mode, **metrics}
     return trace, metrics
 
 
@@ -381,13 +460,27 @@ def random_orientations(count: int, seed: int) -> list[tuple[np.ndarray, np.ndar
 
 
 #: Metrics whose largest value (None = not reached = worst) ``random`` reports.
-WORST_OF = ("rise_time_s", "settling_time_s", "time_to_0p1_deg_s", "final_heading_error_deg",
-            "overshoot_deg", "effort", "total_time_s", "final_position_error_m")
+WORST_OF = (
+    "rise_time_s",
+    "settling_time_s",
+    "time_to_0p1_deg_s",
+    "final_heading_error_deg",
+    "overshoot_deg",
+    "effort",
+    "total_time_s",
+    "final_position_error_m",
+)
 
 
-def run_random(params: MissionParams, sim: SimConfig, count: int = 500, seed: int = 0,
-               duration_s: float = 20.0, dt_s: float = CONTROL_PERIOD_S,
-               progress=None) -> dict[str, object]:
+def run_random(
+    params: MissionParams,
+    sim: SimConfig,
+    count: int = 500,
+    seed: int = 0,
+    duration_s: float = 20.0,
+    dt_s: float = CONTROL_PERIOD_S,
+    progress=None,
+) -> dict[str, object]:
     """``count`` pure rotations between random orientations (random roll too).
 
     Each run stops early once the error has stayed below ``angle_tolerance_rad`` for 2 s.
@@ -405,8 +498,9 @@ def run_random(params: MissionParams, sim: SimConfig, count: int = 500, seed: in
     converged = 0
     pairs = random_orientations(count, seed)
     for index, (q0, target) in enumerate(pairs):
-        trace = run_rotation(params, sim, q0, target, duration_s, dt_s,
-                             stop_band_rad=params.angle_tolerance_rad)
+        trace = run_rotation(
+            params, sim, q0, target, duration_s, dt_s, stop_band_rad=params.angle_tolerance_rad
+        )
         metrics = trace_metrics(trace, target, (0.0, 0.0, 0.0), params.angle_tolerance_rad)
         converged += bool(metrics["converged"])
         for name in WORST_OF:
@@ -418,21 +512,32 @@ def run_random(params: MissionParams, sim: SimConfig, count: int = 500, seed: in
     worst = {name: (None if key == math.inf else key) for name, key in worst_key.items()}
     k = worst_index.get("time_to_0p1_deg_s", 0)
     return {
-        "case": "random", "law": params.law, "mode": params.mode, "count": count,
-        "seed": seed, "converged": converged, "worst": worst, "worst_index": worst_index,
-        "worst_case": {"start_orientation_xyzw": pairs[k][0].round(6).tolist(),
-                       "target_approach": pairs[k][1].round(6).tolist()} if pairs else None,
+        "case": "random",
+        "law": params.law,
+        "mode": params.mode,
+        "count": count,
+        "seed": seed,
+        "converged": converged,
+        "worst": worst,
+        "worst_index": worst_index,
+        "worst_case": {
+            "start_orientation_xyzw": pairs[k][0].round(6).tolist(),
+            "target_approach": pairs[k][1].round(6).tolist(),
+        }
+        if pairs
+        else None,
     }
 
 
-def resolve_random(law: str | None = None, mode: str | None = None,
-                   overrides: Mapping[str, object] | None = None) -> tuple[MissionParams,
-                                                                           SimConfig]:
+def resolve_random(
+    law: str | None = None, mode: str | None = None, overrides: Mapping[str, object] | None = None
+) -> tuple[MissionParams, SimConfig]:
     """Mission parameters and plant config for ``random`` (default law: proposed)."""
     sim_over, mission_over = split_overrides(dict(overrides or {}))
     base = {"law": law or "proposed"}
     if mode is not None:
         base["mode"] = mode
-    return (mission_params_from_overrides({**base, **mission_over}),
-            config_from_overrides(sim_over))
-
+    return (
+        mission_params_from_overrides({**base, **mission_over}),
+        config_from_overrides(sim_over),
+    )
