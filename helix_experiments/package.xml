@@ -3,7 +3,7 @@
 <package format="3">
   <name>helix_experiments</name>
   <version>0.1.0</version>
-  <description>Headless closed-loop experiments of helix: the paper's cases, the closed-loop runner and metrics, experiment and paper_figures.</description>
+  <description>Headless closed-loop experiments of helix: the paper's cases, the closed-loop runner and metrics, experiment, paper_figures and sweep.</description>
   <maintainer email="helix@example.com">helix developers</maintainer>
   <license>Apache-2.0</license>
 
@@ -12,6 +12,11 @@
   <exec_depend>helix_control</exec_depend>
   <exec_depend>python3-numpy</exec_depend>
   <exec_depend>python3-matplotlib</exec_depend>
+  <exec_depend>python3-yaml</exec_depend>
+  <!-- sweep: pip (requirements/python-native.txt) where rosdep has no key -->
+  <exec_depend>python3-dask</exec_depend>
+  <exec_depend>python3-distributed</exec_depend>
+  <exec_depend>python3-pyarrow</exec_depend>
 
   <test_depend>python3-pytest</test_depend>
 

@@ -20,6 +20,7 @@ setup(
         "console_scripts": [
             "experiment = helix_experiments.experiment:main",
             "paper_figures = helix_experiments.paper_figures:main",
+            "sweep = helix_experiments.sweep:main",
         ],
     },
 )
