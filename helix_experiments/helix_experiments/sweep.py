@@ -24,10 +24,10 @@ Exit status: 0 every run finished, 1 some runs failed (their rows say why), 2 ba
 from __future__ import annotations
 
 import argparse
-import contextlib
-import logging
 import os
+import signal
 import sys
+import threading
 from pathlib import Path
 
 from helix_control.mission import LAWS, MODES
@@ -132,37 +132,6 @@ def build_spec(args):
     return spec_from_mapping(data)
 
 
-@contextlib.contextmanager
-def dask_client(scheduler: str | None, workers: int):
-    """A ``distributed.Client``: to ``scheduler``, or to a new ``LocalCluster`` of ``workers``.
-
-    The LocalCluster listens on 127.0.0.1 only and has no dashboard; each worker is a process
-    with one thread (the runs are single-threaded Python).
-    """
-    from distributed import Client, LocalCluster
-
-    if scheduler is not None:
-        try:
-            client = Client(scheduler, timeout="10s")
-        except (OSError, TimeoutError) as error:
-            raise UsageError(f"cannot reach the scheduler {scheduler}: {error}") from None
-        with client:
-            yield client
-        return
-    with (
-        LocalCluster(
-            n_workers=workers,
-            threads_per_worker=1,
-            processes=True,
-            host="127.0.0.1",
-            dashboard_address=None,
-            silence_logs=logging.ERROR,
-        ) as cluster,
-        Client(cluster) as client,
-    ):
-        yield client
-
-
 def run_sweep(args) -> int:
     """``sweep [SPEC] --out DIR ...``; returns the exit status."""
     if args.workers < 0:
@@ -201,6 +170,8 @@ def run_sweep(args) -> int:
             if todo and args.workers == 0 and args.scheduler is None:
                 execute(todo, on_row)
             elif todo:
+                from helix_experiments.sweep_dask import dask_client
+
                 with dask_client(args.scheduler, args.workers) as client:
                     execute(todo, on_row, client)
         except KeyboardInterrupt:
@@ -262,6 +233,9 @@ def summary_main(argv) -> int:
 def main(argv=None) -> int:
     """Entry point; returns the exit status (see the module docstring)."""
     argv = sys.argv[1:] if argv is None else list(argv)
+    if threading.current_thread() is threading.main_thread():
+        # Ctrl-C stops a sweep cleanly even where the shell started it with SIGINT ignored.
+        signal.signal(signal.SIGINT, signal.default_int_handler)
     commands = {"plot": plot_main, "summary": summary_main}
     try:
         if argv and argv[0] in commands:

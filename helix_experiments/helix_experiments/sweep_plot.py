@@ -69,7 +69,7 @@ def heat_map(table: pa.Table, x: str, y: str, metric: str, agg: str = "median"):
         if value is None or (isinstance(value, float) and math.isnan(value)):
             continue
         pooled.setdefault((row[x_col], row[y_col]), []).append(float(value))
-    reduce = {"median": np.median, "mean": np.mean, "min": np.min, "max": np.max}[agg]
+    reduce = getattr(np, agg)  # AGGREGATES are numpy function names
     values = np.full((len(ys), len(xs)), np.nan)
     for (xv, yv), numbers in pooled.items():
         values[ys.index(yv), xs.index(xv)] = float(reduce(np.asarray(numbers)))

@@ -1,0 +1,63 @@
+"""The Dask side of ``sweep``: a client to an existing scheduler or to a local cluster.
+
+The embedded ``LocalCluster`` has one worker process per core by default, one thread each (the
+runs are single-threaded Python), listens on 127.0.0.1 only and serves no dashboard (the
+scheduler's small HTTP endpoint for health checks stays on 127.0.0.1 as well).
+"""
+
+from __future__ import annotations
+
+import contextlib
+import logging
+import signal
+import threading
+
+from distributed import Client, LocalCluster
+from distributed.diagnostics.plugin import WorkerPlugin
+
+from helix_core.cli import UsageError
+
+
+class IgnoreCtrlC(WorkerPlugin):
+    """Dask worker plugin: a LocalCluster's workers leave Ctrl-C to the client.
+
+    A Ctrl-C in a terminal reaches every process of the group; the client stops the sweep and
+    closes the cluster, so the workers need not (and would only print tracebacks).
+    """
+
+    name = "helix-ignore-ctrl-c"
+
+    def setup(self, worker) -> None:
+        """Ignore SIGINT in the worker process (its event loop runs in the main thread)."""
+        if threading.current_thread() is threading.main_thread():
+            signal.signal(signal.SIGINT, signal.SIG_IGN)
+
+
+@contextlib.contextmanager
+def dask_client(scheduler: str | None, workers: int):
+    """A ``distributed.Client``: to ``scheduler``, or to a new ``LocalCluster`` of ``workers``.
+
+    The LocalCluster listens on 127.0.0.1 only and has no dashboard; each worker is a process
+    with one thread (the runs are single-threaded Python).
+    """
+    if scheduler is not None:
+        try:
+            client = Client(scheduler, timeout="10s")
+        except (OSError, TimeoutError) as error:
+            raise UsageError(f"cannot reach the scheduler {scheduler}: {error}") from None
+        with client:
+            yield client
+        return
+    with (
+        LocalCluster(
+            n_workers=workers,
+            threads_per_worker=1,
+            processes=True,
+            host="127.0.0.1",
+            dashboard_address=None,
+            silence_logs=logging.ERROR,
+        ) as cluster,
+        Client(cluster) as client,
+    ):
+        client.register_plugin(IgnoreCtrlC())
+        yield client

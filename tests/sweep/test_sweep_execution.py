@@ -1,0 +1,186 @@
+"""Running sweeps: failed runs, a killed worker, sequential == distributed, plot, Ctrl-C.
+
+The distributed tests use the real LocalCluster of ``sweep`` (2 worker processes).
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import os
+import signal
+import subprocess
+import time
+
+import pyarrow.parquet as pq
+import pytest
+from conftest import sweep_command, sweep_env
+
+from helix_experiments import sweep
+from helix_experiments.sweep_plot import heat_map
+from helix_experiments.sweep_run import execute, run_one
+from helix_experiments.sweep_spec import expand, spec_from_mapping
+from helix_experiments.sweep_store import ResultStore
+
+#: Columns that differ between two executions of the same run.
+RUN_CONTEXT = ("wall_time_s", "host", "finished_utc")
+
+
+def fig3_runs(seeds=2, duration_s=1.0, **grid):
+    grid = grid or {"p_gain": [20, 100], "angle_noise_rad": [0, 1e-4]}
+    return expand(
+        spec_from_mapping({"case": "fig3", "seeds": seeds, "duration_s": duration_s, "grid": grid})
+    )
+
+
+def comparable(rows):
+    return {row["run_id"]: {k: v for k, v in row.items() if k not in RUN_CONTEXT} for row in rows}
+
+
+def test_a_run_that_raises_is_a_failed_row_and_the_sweep_goes_on(client):
+    good = fig3_runs(seeds=1)
+    # a run the spec check would refuse, handed to the runner directly: its resolve raises
+    broken = dataclasses.replace(good[0], overrides=(("p_gain", -1.0),), run_id="broken")
+    for where in (None, client):
+        rows = []
+        execute([good[0], broken, *good[1:]], rows.append, where)
+        by_id = {row["run_id"]: row for row in rows}
+        assert len(rows) == len(good) + 1
+        assert by_id["broken"]["status"] == "failed"
+        assert by_id["broken"]["error"].startswith("ValueError: p_gain must be")
+        assert all(by_id[run.run_id]["status"] == "ok" for run in good)
+
+
+def test_sequential_and_distributed_give_identical_rows(client):
+    runs = fig3_runs(seeds=2)
+    sequential, distributed = [], []
+    execute(runs, sequential.append)
+    execute(runs, distributed.append, client)
+    assert comparable(sequential) == comparable(distributed)
+    assert len(sequential) == len(runs)
+
+
+def test_a_killed_worker_still_gives_every_row_exactly_once():
+    from helix_experiments.sweep_dask import dask_client
+
+    runs = fig3_runs(seeds=3, duration_s=20.0, p_gain=[20, 50, 100, 200])
+    rows = []
+    with dask_client(None, 2) as own:
+        pids = own.run(os.getpid)
+        victim = next(iter(pids.values()))
+
+        def on_row(row):
+            if not rows:  # both workers are busy now: kill one mid-run
+                os.kill(victim, signal.SIGKILL)
+            rows.append(row)
+
+        execute(runs, on_row, own)
+        after = set(own.run(os.getpid).values())
+    assert victim not in after  # the nanny started a new worker process
+    assert sorted(row["run_id"] for row in rows) == sorted(run.run_id for run in runs)
+    assert {row["status"] for row in rows} == {"ok"}
+    # the rerun runs give the same results as in-process runs
+    expected = comparable(run_one(run) for run in runs[:4])
+    assert {k: v for k, v in comparable(rows).items() if k in expected} == expected
+
+
+def test_the_cli_on_an_existing_scheduler_matches_the_in_process_loop(tmp_path, client, capsys):
+    args = ["--case", "fig3", "--duration", "1", "--seeds", "2", "--grid", "p_gain=20,100"]
+    assert sweep.main([*args, "--workers", "0", "--out", str(tmp_path / "a")]) == 0
+    address = client.scheduler.address
+    assert sweep.main([*args, "--scheduler", address, "--out", str(tmp_path / "b")]) == 0
+    a = ResultStore(tmp_path / "a").read_table().to_pylist()
+    b = ResultStore(tmp_path / "b").read_table().to_pylist()
+    assert comparable(a) == comparable(b)
+    assert (tmp_path / "b" / "summary.csv").read_text().count("\n") == 3
+    # the same command again runs nothing
+    assert sweep.main([*args, "--workers", "0", "--out", str(tmp_path / "a")]) == 0
+    assert "4 already in" in capsys.readouterr().err
+    assert ResultStore(tmp_path / "a").read_table().num_rows == 4
+
+
+def test_plot_writes_a_png_heat_map_of_two_axes(tmp_path):
+    runs = fig3_runs(seeds=2)
+    store = ResultStore(tmp_path / "s")
+    store.open_for_writing()
+    execute(runs, store.add)
+    store.close()
+    out = tmp_path / "map.png"
+    argv = [
+        "plot",
+        str(tmp_path / "s"),
+        "--x",
+        "p_gain",
+        "--y",
+        "angle_noise_rad",
+        "--metric",
+        "final_heading_error_deg",
+        "--out",
+        str(out),
+    ]
+    assert sweep.main(argv) == 0
+    assert out.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n" and out.stat().st_size > 10_000
+    xs, ys, values = heat_map(
+        store.read_table(), "p_gain", "angle_noise_rad", "final_heading_error_deg"
+    )
+    assert xs == [20.0, 100.0] and ys == [0.0, 1e-4]
+    rows = store.read_table().to_pylist()
+    cell = [
+        r["metric.final_heading_error_deg"]
+        for r in rows
+        if r["param.p_gain"] == 100.0 and r["param.angle_noise_rad"] == 1e-4
+    ]
+    assert values[1, 1] == pytest.approx(sum(cell) / 2)  # the median of two
+    assert (
+        sweep.main(
+            ["plot", str(tmp_path / "s"), "--x", "p_gain", "--y", "nope", "--metric", "effort"]
+        )
+        == 2
+    )
+
+
+def test_ctrl_c_stops_cleanly_leaving_whole_rows_and_the_rerun_completes(tmp_path):
+    out = tmp_path / "out"
+    args = [
+        "--case",
+        "fig3",
+        "--duration",
+        "5",
+        "--seeds",
+        "50",
+        "--grid",
+        "p_gain=20,50",
+        "--workers",
+        "2",
+        "--out",
+        out,
+    ]
+    child = subprocess.Popen(
+        sweep_command(*args),
+        env=sweep_env(),
+        stdout=subprocess.PIPE,
+        stderr=subprocess.STDOUT,
+        text=True,
+        start_new_session=True,
+    )
+    try:
+        deadline = time.monotonic() + 120
+        while not list((out / "runs").glob("part-*.parquet")) and child.poll() is None:
+            assert time.monotonic() < deadline, "no rows written"
+            time.sleep(0.05)
+        os.killpg(child.pid, signal.SIGINT)  # as a terminal's Ctrl-C: the whole group
+        output, _ = child.communicate(timeout=60)
+    finally:
+        if child.poll() is None:
+            child.kill()
+    assert child.returncode == 130, output
+    assert "stopped by Ctrl-C" in output and "Traceback" not in output
+    assert not [p for p in (out / "runs").iterdir() if not p.name.startswith("part-")]
+    written = sum(pq.read_table(path).num_rows for path in (out / "runs").glob("part-*"))
+    assert 0 < written < 100
+    rerun = subprocess.run(
+        sweep_command(*args), env=sweep_env(), capture_output=True, text=True, timeout=600
+    )
+    assert rerun.returncode == 0, rerun.stderr
+    assert f"{written} already in" in rerun.stderr
+    ids = ResultStore(out).read_table().column("run_id").to_pylist()
+    assert len(ids) == len(set(ids)) == 100
