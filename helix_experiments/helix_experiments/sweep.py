@@ -186,7 +186,7 @@ def run_sweep(args) -> int:
             file=sys.stderr,
         )
         return EXIT_INTERRUPTED
-    summary = summarize(store.read_table(), {run.run_id for run in runs})
+    summary = summarize(store.read_table(), [run.run_id for run in runs])
     write_summary_csv(summary, args.out / "summary.csv")
     print(format_summary(summary))
     failed = sum(entry["failed"] for entry in summary)

@@ -87,7 +87,7 @@ def plot_heat_map(
 
     xs, ys, values = heat_map(table, x, y, metric, agg)
     width = max(5.0, 1.1 * len(xs) + 2.5)
-    height = max(3.5, 0.6 * len(ys) + 2.0)
+    height = max(3.5, 0.45 * len(ys) + 2.0)
     fig, ax = plt.subplots(figsize=(width, height), constrained_layout=True)
     image = ax.imshow(np.ma.masked_invalid(values), origin="lower", aspect="auto", cmap="viridis")
     ax.set_xticks(range(len(xs)), [_label(v) for v in xs], rotation=30, ha="right")

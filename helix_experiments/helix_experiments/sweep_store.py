@@ -162,19 +162,24 @@ def _percentile(values: list, q: float) -> float | None:
     return float(np.percentile(numbers, q)) if numbers else None
 
 
-def summarize(table: pa.Table, run_ids: set[str] | None = None) -> list[dict]:
+def summarize(table: pa.Table, run_ids: Sequence[str] | None = None) -> list[dict]:
     """One summary row per grid cell (``cell_id``), in the order cells first appear.
 
     Each gives the cell's swept and fixed parameters, ``runs``, ``failed``,
     ``converged_fraction`` (of the runs that finished) and the 50th/90th percentiles of
     :data:`SUMMARY_METRICS` over the finished runs that have a value (``total_time_s`` of a
-    mission exists only where HOLD was reached). ``run_ids`` limits it to those runs.
+    mission exists only where HOLD was reached). ``run_ids`` limits it to those runs, with
+    the cells in their order (a spec's order); otherwise cells come in the order rows do.
     """
     if table.num_rows == 0:
         return []
     rows = table.to_pylist()
     if run_ids is not None:
-        rows = [row for row in rows if row["run_id"] in run_ids]
+        position = {run_id: index for index, run_id in enumerate(run_ids)}
+        rows = sorted(
+            (row for row in rows if row["run_id"] in position),
+            key=lambda row: position[row["run_id"]],
+        )
     cells: dict[str, list[dict]] = {}
     for row in rows:
         cells.setdefault(row["cell_id"], []).append(row)
@@ -211,11 +216,21 @@ def format_summary(summary: list[dict], limit: int = 40) -> str:
     """A text table of the summary (at most ``limit`` cells; the CSV has them all)."""
     if not summary:
         return "no runs"
-    names = list(_columns(summary))
+    columns = _columns(summary)
+    fixed = [
+        name
+        for name, values in columns.items()
+        if name.startswith(PARAM_PREFIX) and len(summary) > 1 and len(set(values)) == 1
+    ]
+    names = [name for name in columns if name not in fixed]
     shown = [[_short(entry.get(name)) for name in names] for entry in summary[:limit]]
     headers = [name.removeprefix(PARAM_PREFIX) for name in names]
     widths = [max(len(h), *(len(row[i]) for row in shown)) for i, h in enumerate(headers)]
-    lines = ["  ".join(h.ljust(w) for h, w in zip(headers, widths, strict=True))]
+    lines = []
+    if fixed:
+        shown_fixed = ", ".join(f"{n.removeprefix(PARAM_PREFIX)}={_short(columns[n][0])}" for n in fixed)
+        lines.append(f"every cell: {shown_fixed}")
+    lines.append("  ".join(h.ljust(w) for h, w in zip(headers, widths, strict=True)))
     lines += ["  ".join(v.ljust(w) for v, w in zip(row, widths, strict=True)) for row in shown]
     if len(summary) > limit:
         lines.append(f"... {len(summary) - limit} more cells in summary.csv")
