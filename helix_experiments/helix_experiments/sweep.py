@@ -69,8 +69,6 @@ def _run_parser() -> argparse.ArgumentParser:
     parser.add_argument("spec", nargs="?", type=Path, help="YAML spec file (docs/sweep.md)")
     parser.add_argument("--out", type=Path, required=True, metavar="DIR", help="results dir")
     parser.add_argument("--case", choices=CASE_NAMES, metavar="CASE", help="experiment case")
-    parser.add_argument("--law", choices=LAWS, help="orientation law (default: the case's)")
-    parser.add_argument("--mode", choices=MODES, help="mission mode (default: steer)")
     parser.add_argument(
         "--grid",
         action="append",
@@ -89,6 +87,8 @@ def _run_parser() -> argparse.ArgumentParser:
         "--seeds", metavar="N|S1,S2,...", help="seeds 0..N-1 or a list (default: the spec's or 1)"
     )
     parser.add_argument("--duration", type=float, metavar="S", help="duration_s of every run")
+    parser.add_argument("--law", choices=LAWS, help="orientation law (default: the case's)")
+    parser.add_argument("--mode", choices=MODES, help="mission mode (default: steer)")
     where = parser.add_mutually_exclusive_group()
     where.add_argument("--scheduler", metavar="tcp://HOST:PORT", help="an existing scheduler")
     where.add_argument(

@@ -171,8 +171,21 @@ def _seeds(value) -> tuple[int, ...]:
     raise SpecError(f"seeds: expected a positive count or a list of integers >= 0, got {value!r}")
 
 
-def _value(where: str, value):
-    """A spec value as a run override: vectors (lists) become ``"x,y,z"`` strings."""
+def _spec_types() -> dict[str, str]:
+    types = {spec.name: spec.type_name for spec in MISSION_PARAMETERS}
+    types.update({spec.name: spec.type_name for spec in PARAMETERS})
+    return types
+
+
+def _value(where: str, value, type_name: str | None = None):
+    """A spec value as a run override: vectors (lists) become ``"x,y,z"`` strings, and a
+    number written as a string (the command line) becomes a number where ``type_name`` is
+    ``float`` or ``int`` (what it cannot read is left to the parameter's check)."""
+    if isinstance(value, str) and type_name in ("float", "int"):
+        try:
+            return int(value) if type_name == "int" else float(value)
+        except ValueError:
+            return value
     if isinstance(value, (list, tuple)):
         if not value or not all(
             isinstance(v, (int, float)) and not isinstance(v, bool) for v in value
@@ -191,7 +204,8 @@ def _axis(where: str, name, values) -> tuple[str, tuple[object, ...]]:
         raise SpecError(f"{where} '{name}': expected a list of values, got {values!r}")
     if not values:
         raise SpecError(f"{where} '{name}': the list of values is empty")
-    converted = tuple(_value(f"{where} '{name}'", v) for v in values)
+    type_name = _spec_types().get(name)
+    converted = tuple(_value(f"{where} '{name}'", v, type_name) for v in values)
     if len({json.dumps(_canonical(v)) for v in converted}) != len(converted):
         raise SpecError(f"{where} '{name}': a value is repeated in {list(values)}")
     return name, converted
@@ -239,7 +253,10 @@ def spec_from_mapping(data) -> SweepSpec:
         mode=data.get("mode"),
         seeds=_seeds(data.get("seeds", 1)),
         duration_s=None if duration is None else float(duration),
-        params=tuple((str(k), _value(f"params '{k}'", v)) for k, v in params.items()),
+        params=tuple(
+            (str(k), _value(f"params '{k}'", v, _spec_types().get(str(k))))
+            for k, v in params.items()
+        ),
         grid=tuple(_axis("grid", name, values) for name, values in grid.items()),
         zipped=tuple(zipped),
     )

@@ -228,7 +228,9 @@ def format_summary(summary: list[dict], limit: int = 40) -> str:
     widths = [max(len(h), *(len(row[i]) for row in shown)) for i, h in enumerate(headers)]
     lines = []
     if fixed:
-        shown_fixed = ", ".join(f"{n.removeprefix(PARAM_PREFIX)}={_short(columns[n][0])}" for n in fixed)
+        shown_fixed = ", ".join(
+            f"{n.removeprefix(PARAM_PREFIX)}={_short(columns[n][0])}" for n in fixed
+        )
         lines.append(f"every cell: {shown_fixed}")
     lines.append("  ".join(h.ljust(w) for h, w in zip(headers, widths, strict=True)))
     lines += ["  ".join(v.ljust(w) for v, w in zip(row, widths, strict=True)) for row in shown]

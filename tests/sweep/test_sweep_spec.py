@@ -126,6 +126,7 @@ def test_command_line_grid_is_the_same_sweep_as_the_spec_file(tmp_path):
         )
     )
     assert [r.run_id for r in expand(from_file)] == [r.run_id for r in expand(from_cli)]
+    assert expand(from_cli)[0].overrides == (("p_gain", 20.0), ("thrust_efficiency", "1,1,1"))
     # options on top of a file override it
     fewer = sweep.build_spec(
         parser.parse_args([str(tmp_path / "spec.yaml"), "--seeds", "1", "--out", "x"])
@@ -136,7 +137,8 @@ def test_command_line_grid_is_the_same_sweep_as_the_spec_file(tmp_path):
 @pytest.mark.parametrize(
     ("argv", "message"),
     [
-        (["--case", "fig3", "--grid", "p_gain=20,-5"], "grid 'p_gain' value '-5': p_gain must be"),
+        (["--case", "fig3", "--grid", "p_gain=20,-5"], "grid 'p_gain' value -5.0: p_gain must be"),
+        (["--case", "fig3", "--grid", "p_gain=20,fast"], "grid 'p_gain' value 'fast': p_gain"),
         (["--case", "fig3", "--grid", "nope=1,2"], "grid 'nope': unknown parameter"),
         (["--case", "fig3"], "grid: empty"),
         (["--grid", "p_gain=1,2"], "give a spec file or --case"),
