@@ -9,9 +9,16 @@ the seeds differ) runs twice in this one process: first as the plain loop of ``s
 --workers 0``, then on the LocalCluster ``sweep`` starts (2 worker processes, one thread each).
 Both are warmed first (one run each, which builds the fuzzy surface), and the cluster's start
 is not timed. Prints runs per second of both and their ratio (target >= 1.7 on 2 workers),
-and the scheduling overhead per run: 2 x the distributed wall time minus the runs' own
-wall time (measured inside the workers), per run, against the mean Fig. 6 run of the loop
-(target <= 5 %). The machine's load average is printed beside the figures.
+and the scheduling overhead per run against the mean Fig. 6 run of the loop (target <= 5 %),
+measured two ways:
+
+- wall: 2 x the distributed wall time minus the runs' own wall time inside the workers, per
+  run (idle workers count as overhead; other processes on the machine inflate it);
+- CPU: the CPU time this process (client + scheduler) and the worker processes spend
+  beyond the runs' own CPU time, per run, against a run's CPU time (what the scheduling
+  costs, whatever else the machine is doing).
+
+The machine's load average is printed beside the figures.
 """
 
 from __future__ import annotations
@@ -64,12 +71,19 @@ def main(argv=None) -> int:
     sequential_s, sequential = _timed(runs)
     with dask_client(None, WORKERS) as client:
         client.run(run_one, warm)
+        workers_cpu_s = sum(client.run(time.process_time).values())
+        client_cpu_s = time.process_time()
         distributed_s, distributed = _timed(runs, client)
+        client_cpu_s = time.process_time() - client_cpu_s
+        workers_cpu_s = sum(client.run(time.process_time).values()) - workers_cpu_s
     assert all(row["status"] == "ok" for row in sequential + distributed)
     n = len(runs)
     mean_run_s = sum(row["wall_time_s"] for row in sequential) / n
+    mean_run_cpu_s = sum(row["cpu_time_s"] for row in sequential) / n
     busy_s = sum(row["wall_time_s"] for row in distributed)
     overhead_s = (WORKERS * distributed_s - busy_s) / n
+    run_cpu_s = sum(row["cpu_time_s"] for row in distributed)
+    overhead_cpu_s = (client_cpu_s + workers_cpu_s - run_cpu_s) / n
     print(f"grid: fig6, {n} runs (coarse_p_gain x swim_gain_hz_per_m x seeds, camera noise)")
     print(f"sequential loop:          {sequential_s:7.2f} s wall, {n / sequential_s:6.2f} runs/s")
     print(
@@ -82,8 +96,15 @@ def main(argv=None) -> int:
         f"{busy_s / n * 1e3:.1f} ms"
     )
     print(
-        f"scheduling overhead per run: {overhead_s * 1e3:.2f} ms = "
+        f"scheduling overhead per run, wall: {overhead_s * 1e3:.2f} ms = "
         f"{100 * overhead_s / mean_run_s:.1f} % of a Fig. 6 run (target <= 5 %)"
+    )
+    print(
+        f"scheduling overhead per run, CPU: {overhead_cpu_s * 1e3:.2f} ms "
+        f"(client + scheduler {client_cpu_s / n * 1e3:.2f} ms, workers "
+        f"{(workers_cpu_s - run_cpu_s) / n * 1e3:.2f} ms) = "
+        f"{100 * overhead_cpu_s / mean_run_cpu_s:.1f} % of a Fig. 6 run's "
+        f"{mean_run_cpu_s * 1e3:.1f} ms CPU (target <= 5 %)"
     )
     print(f"load average after: {' '.join(f'{x:.2f}' for x in os.getloadavg())}")
     return 0

@@ -22,6 +22,8 @@ from helix_experiments.experiments import resolve, resolve_random, run_random, r
 from helix_experiments.sweep_spec import Run
 from helix_experiments.sweep_store import METRIC_PREFIX, PARAM_PREFIX
 
+#: Most runs one Dask task runs (see :func:`batch_size`).
+MAX_RUNS_PER_TASK = 8
 #: Duration of a ``random`` row when the spec gives none [s] (as ``experiment random``).
 RANDOM_DURATION_S = 20.0
 
@@ -100,7 +102,7 @@ def failed_row(run: Run, error: BaseException, wall_time_s: float | None = None)
 
 def run_one(run: Run) -> dict:
     """Run ``run`` and return its row (never raises for an error of the run itself)."""
-    started = time.perf_counter()
+    started, cpu_started = time.perf_counter(), time.process_time()
     try:
         metrics = _metrics(run)
     except Exception as error:  # any error of a run is its row's result
@@ -111,22 +113,43 @@ def run_one(run: Run) -> dict:
         "error": None,
         **_flatten(metrics),
         "wall_time_s": time.perf_counter() - started,
+        "cpu_time_s": time.process_time() - cpu_started,
         "version": _version(),
         "host": socket.gethostname(),
         "finished_utc": datetime.datetime.now(datetime.timezone.utc).isoformat(),
     }
 
 
-def execute(runs: Sequence[Run], on_row: Callable[[dict], None], client=None) -> None:
+def run_batch(runs: Sequence[Run]) -> list[dict]:
+    """The rows of ``runs``, run one after the other (one Dask task)."""
+    return [run_one(run) for run in runs]
+
+
+def batch_size(run_count: int, worker_count: int) -> int:
+    """Runs per Dask task: at most :data:`MAX_RUNS_PER_TASK`, and at least 8 tasks a worker
+    (``worker_count``: the cluster's worker threads).
+
+    A task costs the scheduler, client and worker a few ms of CPU; a Fig. 6 run is ~0.1 s,
+    so batches keep that cost near 1 % while every worker still has tasks queued to the end.
+    """
+    return max(1, min(MAX_RUNS_PER_TASK, run_count // (8 * max(1, worker_count))))
+
+
+def execute(
+    runs: Sequence[Run], on_row: Callable[[dict], None], client=None, runs_per_task=None
+) -> None:
     """Run ``runs`` and hand each row to ``on_row`` as it finishes.
 
     Parameters
     ----------
     runs : sequence of Run
     on_row : callable
-        Called once per run, in the order runs finish (in order when ``client`` is None).
+        Called once per run: in order when ``client`` is None, else a task's rows together
+        as the task finishes.
     client : distributed.Client, optional
-        Run on its cluster (one task per run, keyed by ``run_id``); None: in this process.
+        Run on its cluster; None: in this process.
+    runs_per_task : int, optional
+        Runs per Dask task (default :func:`batch_size` for the cluster's worker count).
 
     A KeyboardInterrupt cancels the tasks not yet finished and propagates.
     """
@@ -136,17 +159,20 @@ def execute(runs: Sequence[Run], on_row: Callable[[dict], None], client=None) ->
         return
     from distributed import as_completed
 
-    by_key = {f"helix-run-{run.run_id}": run for run in runs}
-    futures = client.map(run_one, list(by_key.values()), key=list(by_key))
+    size = runs_per_task or batch_size(len(runs), sum(client.nthreads().values()))
+    batches = [list(runs[i : i + size]) for i in range(0, len(runs), size)]
+    by_key = {f"helix-runs-{batch[0].run_id}-{len(batch)}": batch for batch in batches}
+    futures = client.map(run_batch, list(by_key.values()), key=list(by_key))
     try:
         for future in as_completed(futures):
-            run = by_key[future.key]
+            batch = by_key[future.key]
             try:
-                row = future.result()
-            except Exception as error:  # e.g. KilledWorker: the run's result
-                row = failed_row(run, error)
+                rows = future.result()
+            except Exception as error:  # e.g. KilledWorker: the result of each of its runs
+                rows = [failed_row(run, error) for run in batch]
             future.release()
-            on_row(row)
+            for row in rows:
+                on_row(row)
     finally:
         client.cancel([future for future in futures if not future.done()])
 

@@ -17,12 +17,12 @@ from conftest import sweep_command, sweep_env
 
 from helix_experiments import sweep
 from helix_experiments.sweep_plot import heat_map
-from helix_experiments.sweep_run import execute, run_one
+from helix_experiments.sweep_run import MAX_RUNS_PER_TASK, batch_size, execute, run_one
 from helix_experiments.sweep_spec import expand, spec_from_mapping
 from helix_experiments.sweep_store import ResultStore
 
 #: Columns that differ between two executions of the same run.
-RUN_CONTEXT = ("wall_time_s", "host", "finished_utc")
+RUN_CONTEXT = ("wall_time_s", "cpu_time_s", "host", "finished_utc")
 
 
 def fig3_runs(seeds=2, duration_s=1.0, **grid):
@@ -50,13 +50,21 @@ def test_a_run_that_raises_is_a_failed_row_and_the_sweep_goes_on(client):
         assert all(by_id[run.run_id]["status"] == "ok" for run in good)
 
 
-def test_sequential_and_distributed_give_identical_rows(client):
+@pytest.mark.parametrize("runs_per_task", [None, 3])
+def test_sequential_and_distributed_give_identical_rows(client, runs_per_task):
     runs = fig3_runs(seeds=2)
     sequential, distributed = [], []
     execute(runs, sequential.append)
-    execute(runs, distributed.append, client)
+    execute(runs, distributed.append, client, runs_per_task)
     assert comparable(sequential) == comparable(distributed)
     assert len(sequential) == len(runs)
+
+
+def test_batches_keep_every_worker_busy_and_cap_the_runs_per_task():
+    assert batch_size(10, 2) == 1
+    assert batch_size(100, 2) == 6
+    assert batch_size(1000, 2) == MAX_RUNS_PER_TASK
+    assert batch_size(1000, 0) == MAX_RUNS_PER_TASK
 
 
 def test_a_killed_worker_still_gives_every_row_exactly_once():
@@ -73,7 +81,7 @@ def test_a_killed_worker_still_gives_every_row_exactly_once():
                 os.kill(victim, signal.SIGKILL)
             rows.append(row)
 
-        execute(runs, on_row, own)
+        execute(runs, on_row, own, runs_per_task=2)
         after = set(own.run(os.getpid).values())
     assert victim not in after  # the nanny started a new worker process
     assert sorted(row["run_id"] for row in rows) == sorted(run.run_id for run in runs)
