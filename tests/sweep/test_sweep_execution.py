@@ -192,3 +192,16 @@ def test_ctrl_c_stops_cleanly_leaving_whole_rows_and_the_rerun_completes(tmp_pat
     assert f"{written} already in" in rerun.stderr
     ids = ResultStore(out).read_table().column("run_id").to_pylist()
     assert len(ids) == len(set(ids)) == 100
+
+
+def test_a_random_row_is_one_orientation_drawn_from_its_seed():
+    spec = {"case": "random", "seeds": 2, "duration_s": 1.0, "grid": {"coarse_p_gain": [500]}}
+    rows = []
+    execute(expand(spec_from_mapping(spec)), rows.append)
+    assert [row["status"] for row in rows] == ["ok", "ok"]
+    assert rows[0]["metric.effort"] != rows[1]["metric.effort"]
+    from helix_experiments.experiments import resolve_random, run_random
+
+    params, sim = resolve_random(overrides={"coarse_p_gain": 500, "seed": 1})
+    alone = run_random(params, sim, count=1, seed=1, duration_s=1.0)
+    assert rows[1]["metric.effort"] == alone["worst"]["effort"]
