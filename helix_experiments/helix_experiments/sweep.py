@@ -244,6 +244,9 @@ def main(argv=None) -> int:
     except (UsageError, ValueError) as error:
         print(f"sweep: error: {error}", file=sys.stderr)
         return EXIT_USAGE
+    except KeyboardInterrupt:  # before the runs started (or while plotting): nothing to keep
+        print("sweep: stopped by Ctrl-C", file=sys.stderr)
+        return EXIT_INTERRUPTED
 
 
 if __name__ == "__main__":
