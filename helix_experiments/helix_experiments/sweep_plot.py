@@ -86,7 +86,7 @@ def plot_heat_map(
     import matplotlib.pyplot as plt
 
     xs, ys, values = heat_map(table, x, y, metric, agg)
-    width = max(5.0, 1.1 * len(xs) + 2.5)
+    width = max(5.0, 0.75 * len(xs) + 3.0)
     height = max(3.5, 0.45 * len(ys) + 2.0)
     fig, ax = plt.subplots(figsize=(width, height), constrained_layout=True)
     image = ax.imshow(np.ma.masked_invalid(values), origin="lower", aspect="auto", cmap="viridis")
