@@ -177,6 +177,9 @@ def run_sweep(args) -> int:
         except KeyboardInterrupt:
             interrupted = True
         progress.close()
+        if not interrupted:
+            store.flush()
+            store.compact()
     finally:
         store.close()
     if interrupted:

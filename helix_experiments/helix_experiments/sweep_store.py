@@ -2,7 +2,8 @@
 
 Layout under the output directory ``OUT``::
 
-    OUT/runs/part-<ns>-<pid>.parquet   rows, appended as runs finish (a few rows per file)
+    OUT/runs/part-<ns>-<pid>.parquet   rows, appended as runs finish (merged into one file
+                                       when a sweep ends)
     OUT/summary.csv                    one line per grid cell (rewritten at the end of a sweep)
     OUT/.lock                          held while a sweep writes (one sweep per directory)
 
@@ -134,6 +135,27 @@ class ResultStore:
         """``run_id`` of every row written so far (finished or failed)."""
         return set(self.read_table().column("run_id").to_pylist())
 
+    def compact(self) -> None:
+        """Merge the part files into one (a long sweep leaves one per second of running).
+
+        The merged file is renamed into place before the parts are deleted; a crash between
+        the two leaves rows twice, which :meth:`read_table` reads once.
+        """
+        parts = self.part_files()
+        if len(parts) < 2:
+            return
+        table = self.read_table()
+        with sigint_deferred():
+            self._write(table)
+            for path in parts:
+                path.unlink()
+
+    def _write(self, table: pa.Table) -> None:
+        name = f"part-{time.time_ns():020d}-{os.getpid()}.parquet"
+        temporary = self.runs_dir / f".{name}.tmp"
+        pq.write_table(table, temporary)
+        os.replace(temporary, self.runs_dir / name)
+
     def add(self, row: dict) -> None:
         """Buffer a finished row; write the buffer when it is due."""
         if not self._buffer:
@@ -150,10 +172,7 @@ class ResultStore:
         if not self._buffer:
             return
         with sigint_deferred():
-            name = f"part-{time.time_ns():020d}-{os.getpid()}.parquet"
-            temporary = self.runs_dir / f".{name}.tmp"
-            pq.write_table(pa.table(_columns(self._buffer)), temporary)
-            os.replace(temporary, self.runs_dir / name)
+            self._write(pa.table(_columns(self._buffer)))
             self._buffer = []
 
 

@@ -42,6 +42,10 @@ def test_rows_are_written_as_whole_files_and_read_back_once_per_run(tmp_path):
     # a part copied twice (as a crash between a rename and a cleanup could leave) reads once
     (tmp_path / "runs" / "part-99999999999999999999-1.parquet").write_bytes(parts[0].read_bytes())
     assert store.read_table().num_rows == len(runs)
+    before = store.read_table().sort_by("run_id")
+    store.compact()
+    assert len(store.part_files()) == 1
+    assert store.read_table().sort_by("run_id").equals(before)
 
 
 def test_a_rerun_skips_the_finished_runs_and_an_extended_spec_runs_only_the_new_ones(tmp_path):
