@@ -18,7 +18,8 @@ one thread each, listening on 127.0.0.1 only, no dashboard), to an existing sche
 ``OUT/runs/*.parquet`` as runs finish; a rerun of the same spec skips the rows already there.
 
 Exit status: 0 every run finished, 1 some runs failed (their rows say why), 2 bad input
-(nothing ran), 130 stopped by Ctrl-C (the rows written are whole; rerun to resume).
+(nothing ran), 130 stopped by Ctrl-C or SIGTERM (the rows written are whole; rerun to
+resume).
 """
 
 from __future__ import annotations
@@ -43,6 +44,7 @@ from helix_experiments.sweep_spec import (
     spec_from_mapping,
 )
 from helix_experiments.sweep_store import (
+    STOP_SIGNALS,
     ResultStore,
     format_summary,
     summarize,
@@ -184,7 +186,7 @@ def run_sweep(args) -> int:
         store.close()
     if interrupted:
         print(
-            f"sweep: stopped by Ctrl-C after {progress.done} of {len(todo)} runs; the rows "
+            f"sweep: stopped (Ctrl-C/SIGTERM) after {progress.done} of {len(todo)} runs; the rows "
             f"written are whole: run the same command again to resume",
             file=sys.stderr,
         )
@@ -237,8 +239,10 @@ def main(argv=None) -> int:
     """Entry point; returns the exit status (see the module docstring)."""
     argv = sys.argv[1:] if argv is None else list(argv)
     if threading.current_thread() is threading.main_thread():
-        # Ctrl-C stops a sweep cleanly even where the shell started it with SIGINT ignored.
-        signal.signal(signal.SIGINT, signal.default_int_handler)
+        # Ctrl-C stops a sweep cleanly even where the shell started it with SIGINT ignored,
+        # and SIGTERM (a batch system, a timeout) the same way.
+        for signum in STOP_SIGNALS:
+            signal.signal(signum, signal.default_int_handler)
     commands = {"plot": plot_main, "summary": summary_main}
     try:
         if argv and argv[0] in commands:
@@ -248,7 +252,7 @@ def main(argv=None) -> int:
         print(f"sweep: error: {error}", file=sys.stderr)
         return EXIT_USAGE
     except KeyboardInterrupt:  # before the runs started (or while plotting): nothing to keep
-        print("sweep: stopped by Ctrl-C", file=sys.stderr)
+        print("sweep: stopped (Ctrl-C/SIGTERM)", file=sys.stderr)
         return EXIT_INTERRUPTED
 
 

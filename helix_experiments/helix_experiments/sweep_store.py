@@ -8,7 +8,7 @@ Layout under the output directory ``OUT``::
     OUT/.lock                          held while a sweep writes (one sweep per directory)
 
 A part is written to a hidden ``.tmp`` file and renamed into place, so a reader (or a sweep
-stopped by Ctrl-C or a crash) only ever sees whole files; a stale ``.tmp`` left by a killed
+stopped by Ctrl-C, SIGTERM or a crash) only ever sees whole files; a stale ``.tmp`` left by a killed
 process is removed when the directory is next opened. Rows are read back deduplicated by
 ``run_id`` (first file wins), which is what makes a resumed sweep skip finished runs.
 """
@@ -39,9 +39,13 @@ SUMMARY_METRICS = ("total_time_s", "final_position_error_m", "final_heading_erro
 PERCENTILES = (50, 90)
 
 
+#: The signals that stop a sweep cleanly: Ctrl-C, and what batch systems and timeouts send.
+STOP_SIGNALS = (signal.SIGINT, signal.SIGTERM)
+
+
 @contextlib.contextmanager
-def sigint_deferred() -> Iterator[None]:
-    """Hold a Ctrl-C (SIGINT) until the block is done, then raise it as KeyboardInterrupt.
+def stop_deferred() -> Iterator[None]:
+    """Hold SIGINT/SIGTERM until the block is done, then raise it as KeyboardInterrupt.
 
     Outside the main thread (where signals cannot be handled) the block runs as is.
     """
@@ -49,11 +53,15 @@ def sigint_deferred() -> Iterator[None]:
         yield
         return
     received: list[int] = []
-    previous = signal.signal(signal.SIGINT, lambda signum, frame: received.append(signum))
+    previous = {
+        signum: signal.signal(signum, lambda number, frame: received.append(number))
+        for signum in STOP_SIGNALS
+    }
     try:
         yield
     finally:
-        signal.signal(signal.SIGINT, previous)
+        for signum, handler in previous.items():
+            signal.signal(signum, handler)
     if received:
         raise KeyboardInterrupt
 
@@ -145,7 +153,7 @@ class ResultStore:
         if len(parts) < 2:
             return
         table = self.read_table()
-        with sigint_deferred():
+        with stop_deferred():
             self._write(table)
             for path in parts:
                 path.unlink()
@@ -168,10 +176,10 @@ class ResultStore:
             self.flush()
 
     def flush(self) -> None:
-        """Write the buffered rows as one whole part file (Ctrl-C waits for the rename)."""
+        """Write the buffered rows as one whole part file (a stop signal waits for the rename)."""
         if not self._buffer:
             return
-        with sigint_deferred():
+        with stop_deferred():
             self._write(pa.table(_columns(self._buffer)))
             self._buffer = []
 

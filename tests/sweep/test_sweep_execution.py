@@ -146,22 +146,8 @@ def test_plot_writes_a_png_heat_map_of_two_axes(tmp_path):
     )
 
 
-def test_ctrl_c_stops_cleanly_leaving_whole_rows_and_the_rerun_completes(tmp_path):
-    out = tmp_path / "out"
-    args = [
-        "--case",
-        "fig3",
-        "--duration",
-        "5",
-        "--seeds",
-        "50",
-        "--grid",
-        "p_gain=20,50",
-        "--workers",
-        "2",
-        "--out",
-        out,
-    ]
+def stop_midway_then_resume(out, args, send, total):
+    """Start ``sweep ARGS``, ``send(pid)`` once rows are on disk, check, rerun to the end."""
     child = subprocess.Popen(
         sweep_command(*args),
         env=sweep_env(),
@@ -175,23 +161,38 @@ def test_ctrl_c_stops_cleanly_leaving_whole_rows_and_the_rerun_completes(tmp_pat
         while not list((out / "runs").glob("part-*.parquet")) and child.poll() is None:
             assert time.monotonic() < deadline, "no rows written"
             time.sleep(0.05)
-        os.killpg(child.pid, signal.SIGINT)  # as a terminal's Ctrl-C: the whole group
+        send(child.pid)
         output, _ = child.communicate(timeout=60)
     finally:
         if child.poll() is None:
             child.kill()
     assert child.returncode == 130, output
-    assert "stopped by Ctrl-C" in output and "Traceback" not in output
+    assert "stopped (Ctrl-C/SIGTERM)" in output and "Traceback" not in output
     assert not [p for p in (out / "runs").iterdir() if not p.name.startswith("part-")]
     written = sum(pq.read_table(path).num_rows for path in (out / "runs").glob("part-*"))
-    assert 0 < written < 100
+    assert 0 < written < total
     rerun = subprocess.run(
         sweep_command(*args), env=sweep_env(), capture_output=True, text=True, timeout=600
     )
     assert rerun.returncode == 0, rerun.stderr
     assert f"{written} already in" in rerun.stderr
     ids = ResultStore(out).read_table().column("run_id").to_pylist()
-    assert len(ids) == len(set(ids)) == 100
+    assert len(ids) == len(set(ids)) == total
+
+
+def test_ctrl_c_stops_cleanly_leaving_whole_rows_and_the_rerun_completes(tmp_path):
+    out = tmp_path / "out"
+    args = ["--case", "fig3", "--duration", "5", "--seeds", "50", "--grid", "p_gain=20,50"]
+    args += ["--workers", "2", "--out", out]
+    # as a terminal's Ctrl-C: SIGINT to the whole process group, the workers too
+    stop_midway_then_resume(out, args, lambda pid: os.killpg(pid, signal.SIGINT), 100)
+
+
+def test_sigterm_stops_an_in_process_sweep_cleanly_too(tmp_path):
+    out = tmp_path / "out"
+    args = ["--case", "fig3", "--duration", "5", "--seeds", "30", "--grid", "p_gain=20,50"]
+    args += ["--workers", "0", "--out", out]
+    stop_midway_then_resume(out, args, lambda pid: os.kill(pid, signal.SIGTERM), 60)
 
 
 def test_a_random_row_is_one_orientation_drawn_from_its_seed():
