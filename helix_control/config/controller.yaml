@@ -5,59 +5,59 @@
   ros__parameters:
     # the only frame_id accepted on pose, goal and goal_pose
     world_frame: "world"
-    # node-clock time without a good pose before FAULT 'stale pose' [s]
+    # node-clock time without a good pose before FAULT 'stale pose' [s]; (0, 60]
     pose_timeout_s: 0.25
-    # the same on the wall clock, for when /clock stops (0 = off) [s]
+    # the same on the wall clock, for when /clock stops (0 = off) [s]; [0, 60]
     wall_pose_timeout_s: 2.0
-    # a pose stamp further than this ahead of the node clock is rejected [s]
+    # a pose stamp further than this ahead of the node clock is rejected [s]; (0, 10]
     max_future_s: 0.5
-    # lower corner of the box goals must lie in, world frame [m]
+    # lower corner of the box goals must lie in, world frame [m]; [-1, 1]
     workspace_min_m: [-0.05, -0.05, -0.05]
-    # upper corner of the box goals must lie in, world frame [m]
+    # upper corner of the box goals must lie in, world frame [m]; [-1, 1]
     workspace_max_m: [0.05, 0.05, 0.05]
-    # orientation law: p, pi, fuzzy_pi or proposed (P above the switch angle, fuzzy-PI inside)
+    # orientation law: p, pi, fuzzy_pi or proposed (P above the switch angle, fuzzy-PI inside); one of p, pi, fuzzy_pi, proposed
     law: "proposed"
-    # paper: straight swim once aligned; steer: heading correction while swimming
+    # paper: straight swim once aligned; steer: heading correction while swimming; one of paper, steer
     mode: "steer"
-    # limit of each commanded helix rate [Hz]
+    # limit of each commanded helix rate [Hz]; (0, 1000]
     omega_max_hz: 50.0
-    # default position tolerance of a goal [m]
+    # default position tolerance of a goal [m]; (0, 0.001]
     position_tolerance_m: 5e-06
-    # default approach-vector tolerance of a goal [rad]
+    # default approach-vector tolerance of a goal [rad]; (0, 1.5708]
     angle_tolerance_rad: 0.0008726646259971648
-    # ALIGN -> SWIM once the heading error to the goal is within this ('almost aligned'); at most 60 degrees [rad]
+    # ALIGN -> SWIM once the heading error to the goal is within this ('almost aligned'); at most 60 degrees [rad]; (0, 1.0472]
     align_threshold_rad: 0.17453292519943295
-    # steer mode: SWIM -> ALIGN if the heading error exceeds this [rad]
+    # steer mode: SWIM -> ALIGN if the heading error exceeds this [rad]; (0, 3.14159]
     realign_angle_rad: 1.0471975511965976
-    # HOLD/ORIENT leave when an error exceeds this many tolerances (hysteresis)
+    # HOLD/ORIENT leave when an error exceeds this many tolerances (hysteresis); [1, 100]
     reacquire_factor: 2.0
-    # gain of the P law (rate per unit helix error) [Hz]
+    # gain of the P law (rate per unit helix error) [Hz]; (0, 10000]
     p_gain: 50.0
-    # gain of the proposed law's P stage above the switch angle [Hz]
+    # gain of the proposed law's P stage above the switch angle [Hz]; (0, 100000]
     coarse_p_gain: 500.0
-    # steer mode: heading correction per unit helix error while swimming [Hz]
+    # steer mode: heading correction per unit helix error while swimming [Hz]; (0, 10000]
     steer_gain: 100.0
-    # swim rate per metre of distance to go along the approach vector (capped at omega_max_hz) [Hz/m]
+    # swim rate per metre of distance to go along the approach vector (capped at omega_max_hz) [Hz/m]; (0, 1e+09]
     swim_gain_hz_per_m: 500000.0
-    # proportional gain of the fixed PI law [Hz]
+    # proportional gain of the fixed PI law [Hz]; (0, 10000]
     pi_kp: 100.0
-    # integral gain of the fixed PI law [Hz/s]
+    # integral gain of the fixed PI law [Hz/s]; (0, 100000]
     pi_ki: 100.0
-    # factor on the fuzzy Kp output (1 = the paper's [0, 25])
+    # factor on the fuzzy Kp output (1 = the paper's [0, 25]); (0, 10000]
     fuzzy_kp_scale: 24.0
-    # factor on the fuzzy Ki output (1 = the paper's [-1, 1])
+    # factor on the fuzzy Ki output (1 = the paper's [-1, 1]); (0, 1e+06]
     fuzzy_ki_scale: 1000.0
-    # fuzzy implication: product (the paper) or min
+    # fuzzy implication: product (the paper) or min; one of product, min
     fuzzy_implication: "product"
-    # |E| universe is [0, this]
+    # |E| universe is [0, this]; (0, 1]
     fuzzy_error_max: 0.003490651415223732
-    # d|E|/dt universe is [-this, this] [1/s]
+    # d|E|/dt universe is [-this, this] [1/s]; (0, 100]
     fuzzy_error_rate_max_per_s: 0.01745325707611866
-    # time constant of the d|E|/dt filter [s]
+    # time constant of the d|E|/dt filter [s]; (0, 10]
     derivative_filter_time_s: 0.05
-    # back-calculation tracking time of the PI integrals [s]
+    # back-calculation tracking time of the PI integrals [s]; (0, 100]
     antiwindup_time_s: 0.1
-    # proposed law: fuzzy-PI below this heading error, P above [rad]
+    # proposed law: fuzzy-PI below this heading error, P above [rad]; (0, 1.5708]
     switch_angle_rad: 0.10471975511965978
-    # proposed law: back to P only above switch angle + this [rad]
+    # proposed law: back to P only above switch angle + this [rad]; [0, 1.5708]
     switch_hysteresis_rad: 0.008726646259971648

@@ -59,59 +59,67 @@ from helix_control.mission import (
     Stage,
     mission_params_from_overrides,
 )
+from helix_core.parameters import ParamSpec, by_name
 from helix_core.rotations import quat_to_matrix
 from helix_msgs.msg import ControllerState
 from helix_msgs.msg import Goal as GoalMsg
 from helix_ros.dedicated_subscription import DedicatedSubscription
 from helix_ros.messages import checked_pose, pose_fields_from_bytes, rates_serializer, rates_to_msg
 from helix_ros.node_main import run_node
-from helix_ros.parameters import (
-    NodeParameter,
-    parameter_default,
-    parameter_descriptor,
-    parameter_value,
-)
+from helix_ros.parameters import checked_changes, declare
 from helix_ros.qos import GOAL_POSE_QOS, GOAL_QOS, POSE_QOS, RATES_QOS, STATE_QOS
 
 #: The node's own parameters (the mission's are :data:`helix_control.mission.MISSION_PARAMETERS`).
-NODE_PARAMETERS: tuple[NodeParameter, ...] = (
-    NodeParameter(
-        "world_frame", "str", "", "world", "the only frame_id accepted on pose, goal and goal_pose"
+NODE_PARAMETERS: tuple[ParamSpec, ...] = (
+    ParamSpec(
+        "world_frame", "str", "world", "the only frame_id accepted on pose, goal and goal_pose"
     ),
-    NodeParameter(
+    ParamSpec(
         "pose_timeout_s",
         "float",
-        "s",
         0.25,
         "node-clock time without a good pose before FAULT 'stale pose'",
+        "s",
+        low=0.0,
+        high=60.0,
+        low_exclusive=True,
     ),
-    NodeParameter(
+    ParamSpec(
         "wall_pose_timeout_s",
         "float",
-        "s",
         2.0,
         "the same on the wall clock, for when /clock stops (0 = off)",
+        "s",
+        low=0.0,
+        high=60.0,
     ),
-    NodeParameter(
+    ParamSpec(
         "max_future_s",
         "float",
-        "s",
         0.5,
         "a pose stamp further than this ahead of the node clock is rejected",
+        "s",
+        low=0.0,
+        high=10.0,
+        low_exclusive=True,
     ),
-    NodeParameter(
+    ParamSpec(
         "workspace_min_m",
         "float[3]",
-        "m",
         (-0.05, -0.05, -0.05),
         "lower corner of the box goals must lie in, world frame",
+        "m",
+        low=-1.0,
+        high=1.0,
     ),
-    NodeParameter(
+    ParamSpec(
         "workspace_max_m",
         "float[3]",
-        "m",
         (0.05, 0.05, 0.05),
         "upper corner of the box goals must lie in, world frame",
+        "m",
+        low=-1.0,
+        high=1.0,
     ),
 )
 
@@ -121,15 +129,9 @@ _GOAL_REJECTED = "goal rejected: "
 
 
 def _check_node_parameters(values: dict) -> None:
+    """What the specs' ranges cannot say: a non-empty frame, an ordered workspace box."""
     if not values["world_frame"].strip():
         raise ValueError("world_frame must not be empty")
-    for name in ("pose_timeout_s", "max_future_s"):
-        if values[name] <= 0.0:
-            raise ValueError(f"{name} must be > 0, got {values[name]!r}")
-    if values["wall_pose_timeout_s"] < 0.0:
-        raise ValueError(
-            f"wall_pose_timeout_s must be >= 0 (0 = off), got {values['wall_pose_timeout_s']!r}"
-        )
     low, high = values["workspace_min_m"], values["workspace_max_m"]
     if not all(a < b for a, b in zip(low, high)):
         raise ValueError(
@@ -155,21 +157,13 @@ class ControllerNode(Node):
         kwargs.setdefault("namespace", "helix")
         super().__init__("controller", **kwargs)
         self._lock = threading.Lock()
-        self._mission_specs = {spec.name: spec for spec in MISSION_PARAMETERS}
-        self._node_specs = {spec.name: spec for spec in NODE_PARAMETERS}
-        for spec in MISSION_PARAMETERS + NODE_PARAMETERS:
-            self.declare_parameter(spec.name, parameter_default(spec), parameter_descriptor(spec))
-        values = {
-            name: parameter_value(spec, self.get_parameter(name).value)
-            for name, spec in self._node_specs.items()
-        }
+        self._specs = by_name(MISSION_PARAMETERS + NODE_PARAMETERS)
+        declared = declare(self, self._specs.values())
+        values = {spec.name: declared[spec.name] for spec in NODE_PARAMETERS}
         _check_node_parameters(values)  # ValueError: a bad params file stops start-up
         self._values = values
         params = mission_params_from_overrides(
-            {
-                name: parameter_value(spec, self.get_parameter(name).value)
-                for name, spec in self._mission_specs.items()
-            }
+            {spec.name: declared[spec.name] for spec in MISSION_PARAMETERS}
         )
         self._mission = Mission(params)
 
@@ -229,18 +223,10 @@ class ControllerNode(Node):
     @_serialized
     def parameters_callback(self, parameters) -> SetParametersResult:
         """Validate a change as a whole (mission parameters by building ``MissionParams``)."""
-        values = dict(self._values)
-        mission_changes = {}
         try:
-            for parameter in parameters:
-                if parameter.name in self._node_specs:
-                    values[parameter.name] = parameter_value(
-                        self._node_specs[parameter.name], parameter.value
-                    )
-                elif parameter.name in self._mission_specs:
-                    mission_changes[parameter.name] = parameter_value(
-                        self._mission_specs[parameter.name], parameter.value
-                    )
+            changes = checked_changes(self._specs, parameters, {})
+            values = {**self._values, **{k: v for k, v in changes.items() if k in self._values}}
+            mission_changes = {k: v for k, v in changes.items() if k not in self._values}
             _check_node_parameters(values)
             params = mission_params_from_overrides(mission_changes, base=self._mission.params)
         except ValueError as error:

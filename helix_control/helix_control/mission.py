@@ -36,6 +36,7 @@ import numpy as np
 from helix_control.fuzzy import IMPLICATIONS, FuzzySpec, GainSurface
 from helix_control.geometry import heading_error_unchecked, helix_errors_unchecked
 from helix_control.laws import FuzzyPILaw, PILaw, PLaw, SwitchedLaw, saturate_about
+from helix_core.parameters import ParamSpec, by_name, check_fields, parse_overrides
 from helix_core.rotations import quat_to_axes
 from helix_core.validation import finite_vector
 
@@ -131,29 +132,7 @@ class MissionParams:
     switch_hysteresis_rad: float = math.radians(0.5)
 
     def __post_init__(self) -> None:
-        for spec in MISSION_PARAMETERS:
-            value = getattr(self, spec.name)
-            if spec.type_name == "str":
-                if value not in spec.choices:
-                    raise ValueError(
-                        f"{spec.name} must be one of {', '.join(spec.choices)}, got {value!r}"
-                    )
-                continue
-            if (
-                isinstance(value, bool)
-                or not isinstance(value, (int, float))
-                or not math.isfinite(value)
-            ):
-                raise ValueError(f"{spec.name} must be a finite number, got {value!r}")
-            low, high = spec.bounds
-            above_low = value >= low if spec.low_inclusive else value > low
-            if not (above_low and value <= high):
-                bracket = "[" if spec.low_inclusive else "("
-                raise ValueError(
-                    f"{spec.name} must be in {bracket}{low:g}, {high:g}] "
-                    f"{spec.unit}, got {value!r}".replace(" ,", ",")
-                )
-            object.__setattr__(self, spec.name, float(value))
+        check_fields(self, MISSION_PARAMETERS)
         if self.switch_angle_rad + self.switch_hysteresis_rad >= math.pi / 2:
             raise ValueError("switch_angle_rad + switch_hysteresis_rad must be below 90 degrees")
         if self.realign_angle_rad <= self.align_threshold_rad:
@@ -172,37 +151,28 @@ class MissionParams:
         )
 
 
-@dataclass(frozen=True)
-class MissionParamSpec:
-    """One mission parameter.
-
-    ``type_name`` is ``float`` or ``str``; a float must lie in ``(low, high]`` (``[low,
-    high]`` if ``low_inclusive``) with ``(low, high) = bounds``; a string in ``choices``.
-    """
-
-    name: str
-    type_name: str
-    unit: str
-    default: object
-    description: str
-    bounds: tuple[float, float] = (0.0, math.inf)
-    choices: tuple[str, ...] = ()
-    low_inclusive: bool = False
-
-
-def _spec(
-    name, unit, description, bounds=(0.0, math.inf), choices=(), low_inclusive=False
-) -> MissionParamSpec:
+def _spec(name, unit, description, bounds=None, choices=(), low_inclusive=False) -> ParamSpec:
+    """The spec of :class:`MissionParams` field ``name``: a float in ``(low, high]`` (``[low,
+    high]`` if ``low_inclusive``) with ``(low, high) = bounds``, or a string in ``choices``."""
     default = MissionParams.__dataclass_fields__[name].default
-    type_name = "str" if isinstance(default, str) else "float"
-    return MissionParamSpec(
-        name, type_name, unit, default, description, bounds, choices, low_inclusive
+    if choices:
+        return ParamSpec(name, "str", default, description, unit, choices=tuple(choices))
+    low, high = bounds
+    return ParamSpec(
+        name,
+        "float",
+        default,
+        description,
+        unit,
+        low=low,
+        high=high,
+        low_exclusive=not low_inclusive,
     )
 
 
 _HALF_PI = math.pi / 2
 #: Name, type, unit, default, description (and bounds) of every :class:`MissionParams` field.
-MISSION_PARAMETERS: tuple[MissionParamSpec, ...] = (
+MISSION_PARAMETERS: tuple[ParamSpec, ...] = (
     _spec(
         "law",
         "",
@@ -215,8 +185,8 @@ MISSION_PARAMETERS: tuple[MissionParamSpec, ...] = (
         "paper: straight swim once aligned; steer: heading correction while swimming",
         choices=MODES,
     ),
-    _spec("omega_max_hz", "Hz", "limit of each commanded helix rate"),
-    _spec("position_tolerance_m", "m", "default position tolerance of a goal"),
+    _spec("omega_max_hz", "Hz", "limit of each commanded helix rate", bounds=(0.0, 1000.0)),
+    _spec("position_tolerance_m", "m", "default position tolerance of a goal", bounds=(0.0, 0.001)),
     _spec(
         "angle_tolerance_rad",
         "rad",
@@ -240,20 +210,42 @@ MISSION_PARAMETERS: tuple[MissionParamSpec, ...] = (
         "reacquire_factor",
         "",
         "HOLD/ORIENT leave when an error exceeds this many tolerances (hysteresis)",
-        bounds=(1.0, math.inf),
+        bounds=(1.0, 100.0),
+        low_inclusive=True,
     ),
-    _spec("p_gain", "Hz", "gain of the P law (rate per unit helix error)"),
-    _spec("coarse_p_gain", "Hz", "gain of the proposed law's P stage above the switch angle"),
-    _spec("steer_gain", "Hz", "steer mode: heading correction per unit helix error while swimming"),
+    _spec("p_gain", "Hz", "gain of the P law (rate per unit helix error)", bounds=(0.0, 10000.0)),
+    _spec(
+        "coarse_p_gain",
+        "Hz",
+        "gain of the proposed law's P stage above the switch angle",
+        bounds=(0.0, 100000.0),
+    ),
+    _spec(
+        "steer_gain",
+        "Hz",
+        "steer mode: heading correction per unit helix error while swimming",
+        bounds=(0.0, 10000.0),
+    ),
     _spec(
         "swim_gain_hz_per_m",
         "Hz/m",
         "swim rate per metre of distance to go along the approach vector (capped at omega_max_hz)",
+        bounds=(0.0, 1e9),
     ),
-    _spec("pi_kp", "Hz", "proportional gain of the fixed PI law"),
-    _spec("pi_ki", "Hz/s", "integral gain of the fixed PI law"),
-    _spec("fuzzy_kp_scale", "", "factor on the fuzzy Kp output (1 = the paper's [0, 25])"),
-    _spec("fuzzy_ki_scale", "", "factor on the fuzzy Ki output (1 = the paper's [-1, 1])"),
+    _spec("pi_kp", "Hz", "proportional gain of the fixed PI law", bounds=(0.0, 10000.0)),
+    _spec("pi_ki", "Hz/s", "integral gain of the fixed PI law", bounds=(0.0, 100000.0)),
+    _spec(
+        "fuzzy_kp_scale",
+        "",
+        "factor on the fuzzy Kp output (1 = the paper's [0, 25])",
+        bounds=(0.0, 10000.0),
+    ),
+    _spec(
+        "fuzzy_ki_scale",
+        "",
+        "factor on the fuzzy Ki output (1 = the paper's [-1, 1])",
+        bounds=(0.0, 1000000.0),
+    ),
     _spec(
         "fuzzy_implication",
         "",
@@ -261,9 +253,21 @@ MISSION_PARAMETERS: tuple[MissionParamSpec, ...] = (
         choices=IMPLICATIONS,
     ),
     _spec("fuzzy_error_max", "", "|E| universe is [0, this]", bounds=(0.0, 1.0)),
-    _spec("fuzzy_error_rate_max_per_s", "1/s", "d|E|/dt universe is [-this, this]"),
-    _spec("derivative_filter_time_s", "s", "time constant of the d|E|/dt filter"),
-    _spec("antiwindup_time_s", "s", "back-calculation tracking time of the PI integrals"),
+    _spec(
+        "fuzzy_error_rate_max_per_s",
+        "1/s",
+        "d|E|/dt universe is [-this, this]",
+        bounds=(0.0, 100.0),
+    ),
+    _spec(
+        "derivative_filter_time_s", "s", "time constant of the d|E|/dt filter", bounds=(0.0, 10.0)
+    ),
+    _spec(
+        "antiwindup_time_s",
+        "s",
+        "back-calculation tracking time of the PI integrals",
+        bounds=(0.0, 100.0),
+    ),
     _spec(
         "switch_angle_rad",
         "rad",
@@ -279,7 +283,7 @@ MISSION_PARAMETERS: tuple[MissionParamSpec, ...] = (
     ),
 )
 
-_SPECS = {spec.name: spec for spec in MISSION_PARAMETERS}
+_SPECS = by_name(MISSION_PARAMETERS)
 
 
 def mission_params_from_overrides(
@@ -298,20 +302,7 @@ def mission_params_from_overrides(
         For an unknown name (the message lists the known ones) or an invalid value.
     """
     params = MissionParams() if base is None else base
-    unknown = sorted(set(overrides) - set(_SPECS))
-    if unknown:
-        raise ValueError(
-            f"unknown mission parameter(s) {', '.join(unknown)}; known: {', '.join(_SPECS)}"
-        )
-    converted = {}
-    for name, value in overrides.items():
-        spec = _SPECS[name]
-        if isinstance(value, str) and spec.type_name == "float":
-            try:
-                value = float(value.strip())
-            except ValueError:
-                raise ValueError(f"{name}: cannot read {value!r} as a number") from None
-        converted[name] = value
+    converted = parse_overrides(_SPECS, overrides, "mission parameter")
     return dataclasses.replace(params, **converted)
 
 

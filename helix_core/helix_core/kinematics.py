@@ -38,8 +38,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from helix_core.parameters import ParamSpec, check_fields, field_spec
 from helix_core.rotations import quat_from_rotvec, quat_multiply, quat_rotate
-from helix_core.validation import check_number
 
 _HALF_SQRT3 = math.sqrt(3.0) / 2.0
 #: Row ``i`` is the unit offset ``b_i / a`` of helix ``i`` in the body frame: helix 1 at +Z,
@@ -95,22 +95,7 @@ class PlantParams:
     printed_yaw_sign: bool = False
 
     def __post_init__(self) -> None:
-        for name in ("c1", "c2", "c3", "c4"):
-            object.__setattr__(self, name, check_number(name, getattr(self, name)))
-        object.__setattr__(
-            self,
-            "helix_offset_mm",
-            check_number("helix_offset_mm", self.helix_offset_mm, strictly_positive=True),
-        )
-        object.__setattr__(
-            self,
-            "omega_max_hz",
-            check_number("omega_max_hz", self.omega_max_hz, strictly_positive=True),
-        )
-        if self.model not in MODELS:
-            raise ValueError(f"model must be one of {', '.join(MODELS)}, got {self.model!r}")
-        if not isinstance(self.printed_yaw_sign, bool):
-            raise ValueError(f"printed_yaw_sign must be a bool, got {self.printed_yaw_sign!r}")
+        check_fields(self, PLANT_PARAMETERS)
 
     @property
     def c1_m_per_s_per_hz(self) -> float:
@@ -126,6 +111,26 @@ class PlantParams:
     def yaw_sign(self) -> float:
         """+1 for ``C4 (w2 - w3)``, -1 for the printed ``C4 (w3 - w2)``."""
         return -1.0 if self.printed_yaw_sign else 1.0
+
+
+#: The specs of :class:`PlantParams` (ranges: what a mm-scale three-helix swimmer can be).
+PLANT_PARAMETERS: tuple[ParamSpec, ...] = (
+    field_spec(PlantParams, "c1", "float", "forward speed per unit rate sum (eq 21)", "mm/s/Hz",
+               low=0.0, high=1.0, low_exclusive=True),
+    field_spec(PlantParams, "c2", "float", "roll rate per unit rate sum (eq 22)", "rad/s/Hz",
+               low=-1.0, high=1.0),
+    field_spec(PlantParams, "c3", "float", "pitch rate per unit (2 w1 - w2 - w3) (eq 23)",
+               "rad/s/Hz", low=0.0, high=1.0, low_exclusive=True),
+    field_spec(PlantParams, "c4", "float", "yaw rate per unit (w2 - w3) (eq 24, sign fixed)",
+               "rad/s/Hz", low=0.0, high=1.0, low_exclusive=True),
+    field_spec(PlantParams, "helix_offset_mm", "float", "helix axis distance a from body X",
+               "mm", low=0.0, high=10.0, low_exclusive=True),
+    field_spec(PlantParams, "omega_max_hz", "float", "limit of each helix rate", "Hz",
+               low=0.0, high=1000.0, low_exclusive=True),
+    field_spec(PlantParams, "model", "str", "rigid (SO(3)) or euler (eqs 21-25 literally)",
+               choices=MODELS),
+    field_spec(PlantParams, "printed_yaw_sign", "bool", "use eq 24 as printed: C4 (w3 - w2)"),
+)
 
 
 def body_twist(rates_hz, plant: PlantParams) -> tuple[np.ndarray, np.ndarray]:

@@ -1,86 +1,100 @@
-"""Core parameter specs <-> ROS 2 parameters (descriptors, defaults, checked values).
+"""Parameter specs (:class:`helix_core.parameters.ParamSpec`) as ROS 2 parameters.
 
-The cores describe their parameters with spec tuples whose entries have ``name``,
-``type_name``, ``unit``, ``default`` and ``description``; ``type_name`` is ``float``, ``int``,
-``bool``, ``str`` or ``float[N]`` (a DOUBLE_ARRAY of N values).
+Every helix node declares its parameters from specs with :func:`declare`: a static type (so
+``ros2 param set /helix/controller p_gain 60`` is refused, ``60.0`` accepted), a
+``FloatingPointRange`` / ``IntegerRange`` (``ros2 param describe`` shows it; rclpy refuses a
+value outside it), ``read_only`` where a change needs a restart, and the description with its
+unit. :func:`checked_changes` validates a set-request against the same specs (an exclusive
+lower bound, array elements and string choices, which a descriptor cannot express).
 """
 
 from __future__ import annotations
 
-import math
-from dataclasses import dataclass
+from collections.abc import Iterable, Mapping
 
-from rcl_interfaces.msg import ParameterDescriptor
+from rcl_interfaces.msg import FloatingPointRange, IntegerRange, ParameterDescriptor
+from rclpy.exceptions import ParameterException
+from rclpy.node import Node
+from rclpy.parameter import Parameter
+
+from helix_core.parameters import ParamSpec
+
+_TYPES = {
+    "float": Parameter.Type.DOUBLE,
+    "int": Parameter.Type.INTEGER,
+    "bool": Parameter.Type.BOOL,
+    "str": Parameter.Type.STRING,
+}
 
 
-@dataclass(frozen=True)
-class NodeParameter:
-    """A parameter of a node itself (not of a core); same fields as the cores' specs."""
-
-    name: str
-    type_name: str
-    unit: str
-    default: object
-    description: str
+def parameter_type(spec: ParamSpec) -> Parameter.Type:
+    """The ROS parameter type of a spec (``float[N]`` is a DOUBLE_ARRAY)."""
+    return Parameter.Type.DOUBLE_ARRAY if spec.is_array else _TYPES[spec.type_name]
 
 
-def parameter_descriptor(spec) -> ParameterDescriptor:
-    """The ``ParameterDescriptor`` of a spec: description with the unit, dynamic typing (so
-    ``-p real_time_factor:=5`` is accepted as 5.0; the node's set-callback checks types)."""
-    unit = f" [{spec.unit}]" if spec.unit else ""
-    choices = getattr(spec, "choices", ())
-    extra = f" (one of: {', '.join(choices)})" if choices else ""
-    return ParameterDescriptor(
-        name=spec.name, description=f"{spec.description}{unit}{extra}", dynamic_typing=True
+def descriptor(spec: ParamSpec) -> ParameterDescriptor:
+    """The ``ParameterDescriptor`` of a spec: static type, range, read-only, description."""
+    result = ParameterDescriptor(
+        name=spec.name,
+        type=parameter_type(spec).value,
+        description=spec.describe(),
+        read_only=spec.read_only,
     )
+    if spec.type_name == "float":
+        result.floating_point_range = [
+            FloatingPointRange(from_value=spec.low, to_value=spec.high, step=0.0)
+        ]
+    elif spec.type_name == "int":
+        result.integer_range = [
+            IntegerRange(from_value=int(spec.low), to_value=int(spec.high), step=1)
+        ]
+    if spec.is_array or spec.low_exclusive or spec.choices:
+        result.additional_constraints = spec.range_text() + (
+            " (each element)" if spec.is_array else ""
+        )
+    return result
 
 
-def parameter_default(spec):
-    """The default of a spec as a ROS parameter value (tuples become lists)."""
-    if isinstance(spec.default, tuple):
-        return [float(v) for v in spec.default]
+def ros_default(spec: ParamSpec):
+    """The default as a ROS parameter value (tuples become lists of floats)."""
+    if spec.is_array:
+        return [float(v) for v in spec.default]  # type: ignore[attr-defined]
     return spec.default
 
 
-def parameter_value(spec, value):
-    """The core value of ROS parameter ``value`` for ``spec``; raises ``ValueError`` with a
-    reason for the wrong type, a wrong array length or non-finite numbers.
+def declare(node: Node, specs: Iterable[ParamSpec]) -> dict[str, object]:
+    """Declare every spec on ``node``; return ``{name: checked value}``.
 
-    Integers are accepted for ``float`` (and integer arrays for ``float[N]``); booleans never
-    count as numbers.
+    Raises ``ValueError`` with a one-line reason for a start-up value (``-p`` or a params
+    file) of the wrong type or out of range, which :func:`helix_ros.node_main.run_node` turns
+    into one fatal log line and exit status 2.
     """
-    type_name = spec.type_name
-    if type_name == "float":
-        if isinstance(value, bool) or not isinstance(value, (int, float)):
-            raise ValueError(f"{spec.name} must be a number, got {value!r}")
-        value = float(value)
-        if not math.isfinite(value):
-            raise ValueError(f"{spec.name} must be finite, got {value!r}")
-        return value
-    if type_name == "int":
-        if isinstance(value, bool) or not isinstance(value, int):
-            raise ValueError(f"{spec.name} must be an integer, got {value!r}")
-        return int(value)
-    if type_name == "bool":
-        if not isinstance(value, bool):
-            raise ValueError(f"{spec.name} must be true or false, got {value!r}")
-        return value
-    if type_name == "str":
-        if not isinstance(value, str):
-            raise ValueError(f"{spec.name} must be a string, got {value!r}")
-        return value
-    if type_name.startswith("float[") and type_name.endswith("]"):
-        size = int(type_name[6:-1])
-        if (
-            isinstance(value, (str, bytes))
-            or not hasattr(value, "__len__")
-            or any(isinstance(v, bool) or not isinstance(v, (int, float)) for v in value)
-        ):
-            raise ValueError(f"{spec.name} must be an array of {size} numbers, got {value!r}")
-        values = tuple(float(v) for v in value)
-        if len(values) != size:
-            raise ValueError(f"{spec.name} must have {size} values, got {len(values)}")
-        if not all(map(math.isfinite, values)):
-            raise ValueError(f"{spec.name} must be finite, got {list(values)}")
-        return values
-    raise ValueError(f"{spec.name}: unknown parameter type {type_name!r}")  # pragma: no cover
+    values = {}
+    for spec in specs:
+        try:
+            node.declare_parameter(spec.name, ros_default(spec), descriptor(spec))
+        except ParameterException as error:
+            raise ValueError(f"{spec.name}: {error}") from None
+        values[spec.name] = spec.check(_python(node.get_parameter(spec.name).value))
+    return values
+
+
+def _python(value):
+    """ROS array values (array.array, lists) as tuples."""
+    return tuple(value) if hasattr(value, "__len__") and not isinstance(value, str) else value
+
+
+def checked_changes(
+    specs: Mapping[str, ParamSpec], parameters: Iterable[Parameter], current: Mapping[str, object]
+) -> dict[str, object]:
+    """``current`` with the changes of a set-request applied, each checked by its spec.
+
+    Parameters this node does not own (``use_sim_time``) are passed over. Raises
+    ``ValueError`` with the reason for the first bad value.
+    """
+    values = dict(current)
+    for parameter in parameters:
+        spec = specs.get(parameter.name)
+        if spec is not None:
+            values[parameter.name] = spec.check(_python(parameter.value))
+    return values

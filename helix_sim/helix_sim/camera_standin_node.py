@@ -18,7 +18,7 @@ Topics (relative; the node runs in ``/helix`` unless remapped with ``-r __ns:=/o
 Parameters: those of :class:`helix_sim.camera_model.CameraParams` (same names). All can be
 changed at run time (validated first; an invalid change is refused with the reason), e.g.
 an outage from now on for 2 s: ``outage_start_s`` = the node clock's now, ``outage_duration_s``
-= 2.0. ``seed`` applies at start-up only.
+= 2.0. ``seed`` is read-only (start-up only).
 
 Times are the node clock's: run it with ``use_sim_time:=true`` next to the simulator, so the
 latency is in simulated time like everything else.
@@ -33,72 +33,92 @@ from geometry_msgs.msg import PoseStamped
 from rcl_interfaces.msg import SetParametersResult
 from rclpy.node import Node
 
+from helix_core.parameters import ParamSpec, by_name, field_spec
 from helix_ros.messages import pose_from_msg, pose_to_msg, s_to_stamp, stamp_to_s
 from helix_ros.node_main import run_node
-from helix_ros.parameters import (
-    NodeParameter,
-    parameter_default,
-    parameter_descriptor,
-    parameter_value,
-)
+from helix_ros.parameters import checked_changes, declare
 from helix_ros.qos import POSE_QOS
 from helix_sim.camera_model import CameraModel, CameraParams
 
 _DEFAULTS = CameraParams()
 
 #: The node's parameters: the fields of :class:`CameraParams`.
-CAMERA_PARAMETERS: tuple[NodeParameter, ...] = (
-    NodeParameter("rate_hz", "float", "Hz", _DEFAULTS.rate_hz, "frame rate"),
-    NodeParameter(
+CAMERA_PARAMETERS: tuple[ParamSpec, ...] = (
+    field_spec(
+        CameraParams,
+        "rate_hz",
+        "float",
+        "frame rate",
+        "Hz",
+        low=0.0,
+        high=10000.0,
+        low_exclusive=True,
+    ),
+    field_spec(
+        CameraParams,
         "position_noise_m",
         "float",
-        "m",
-        _DEFAULTS.position_noise_m,
         "position noise standard deviation per world axis",
+        "m",
+        low=0.0,
+        high=1e-3,
     ),
-    NodeParameter(
+    field_spec(
+        CameraParams,
         "angle_noise_rad",
         "float",
-        "rad",
-        _DEFAULTS.angle_noise_rad,
         "orientation noise standard deviation per body axis (rotation vector)",
+        "rad",
+        low=0.0,
+        high=0.5,
     ),
-    NodeParameter(
+    field_spec(
+        CameraParams,
         "latency_min_s",
         "float",
-        "s",
-        _DEFAULTS.latency_min_s,
         "shortest delay from the time a pose was true to its publication",
+        "s",
+        low=0.0,
+        high=1.0,
     ),
-    NodeParameter(
+    field_spec(
+        CameraParams,
         "latency_max_s",
         "float",
-        "s",
-        _DEFAULTS.latency_max_s,
         "longest delay (uniform in between; frames stay in order)",
+        "s",
+        low=0.0,
+        high=1.0,
     ),
-    NodeParameter(
+    field_spec(
+        CameraParams,
         "drop_probability",
         "float",
-        "",
-        _DEFAULTS.drop_probability,
         "probability that a frame is lost, in [0, 1)",
+        low=0.0,
+        high=0.99,
     ),
-    NodeParameter(
+    field_spec(
+        CameraParams,
         "outage_start_s",
         "float",
-        "s",
-        _DEFAULTS.outage_start_s,
         "start of a camera outage, node clock",
+        "s",
+        low=-1e9,
+        high=1e9,
     ),
-    NodeParameter(
+    field_spec(
+        CameraParams,
         "outage_duration_s",
         "float",
-        "s",
-        _DEFAULTS.outage_duration_s,
         "length of the outage (0 = none)",
+        "s",
+        low=0.0,
+        high=1e9,
     ),
-    NodeParameter("seed", "int", "", _DEFAULTS.seed, "seed of all randomness (start-up only)"),
+    field_spec(
+        CameraParams, "seed", "int", "seed of all randomness", low=0, high=2**31 - 1, read_only=True
+    ),
 )
 
 _MIN_WAIT_S = 1e-4
@@ -111,15 +131,8 @@ class CameraStandinNode(Node):
     def __init__(self, **kwargs):
         kwargs.setdefault("namespace", "helix")
         super().__init__("camera_standin", **kwargs)
-        self._specs = {spec.name: spec for spec in CAMERA_PARAMETERS}
-        for spec in CAMERA_PARAMETERS:
-            self.declare_parameter(spec.name, parameter_default(spec), parameter_descriptor(spec))
-        params = CameraParams(
-            **{
-                name: parameter_value(spec, self.get_parameter(name).value)
-                for name, spec in self._specs.items()
-            }
-        )
+        self._specs = by_name(CAMERA_PARAMETERS)
+        params = CameraParams(**declare(self, CAMERA_PARAMETERS))
         self._model = CameraModel(params)
         self._frame_id = ""
         self._in_outage = False
@@ -145,15 +158,8 @@ class CameraStandinNode(Node):
 
     def parameters_callback(self, parameters) -> SetParametersResult:
         """Validate a change as a whole by building :class:`CameraParams`."""
-        changes = {}
         try:
-            for parameter in parameters:
-                spec = self._specs.get(parameter.name)
-                if spec is None:
-                    continue  # use_sim_time and other rclpy parameters
-                if spec.name == "seed":
-                    raise ValueError("seed applies at start-up only")
-                changes[spec.name] = parameter_value(spec, parameter.value)
+            changes = checked_changes(self._specs, parameters, {})
             params = dataclasses.replace(self._model.params, **changes)
         except (ValueError, TypeError) as error:
             self.get_logger().warn(

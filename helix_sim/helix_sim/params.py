@@ -19,18 +19,8 @@ import dataclasses
 from collections.abc import Mapping
 from dataclasses import dataclass, field
 
-from helix_core.kinematics import PlantParams
-from helix_core.validation import check_number as _check_finite
-
-
-def _check_vector(name: str, value, *, minimum: float | None = None) -> tuple[float, float, float]:
-    if isinstance(value, (str, bytes)) or not hasattr(value, "__len__") or len(value) != 3:
-        raise ValueError(f"{name} must be a 3-vector, got {value!r}")
-    return tuple(_check_finite(f"{name}[{k}]", v, minimum=minimum) for k, v in enumerate(value))
-
-
-def _set(instance, name: str, value) -> None:
-    object.__setattr__(instance, name, value)
+from helix_core.kinematics import PLANT_PARAMETERS, PlantParams
+from helix_core.parameters import ParamSpec, by_name, check_fields, field_spec, parse_overrides
 
 
 @dataclass(frozen=True)
@@ -62,23 +52,64 @@ class DisturbanceParams:
     actuator_time_constant_s: float = 0.0
 
     def __post_init__(self) -> None:
-        _set(self, "flow_mps", _check_vector("flow_mps", self.flow_mps))
-        _set(
-            self,
-            "disturbance_omega_radps",
-            _check_vector("disturbance_omega_radps", self.disturbance_omega_radps),
-        )
-        _set(
-            self,
-            "thrust_efficiency",
-            _check_vector("thrust_efficiency", self.thrust_efficiency, minimum=0.0),
-        )
-        for name in (
-            "brownian_translation_m2ps",
-            "brownian_rotation_rad2ps",
-            "actuator_time_constant_s",
-        ):
-            _set(self, name, _check_finite(name, getattr(self, name), minimum=0.0))
+        check_fields(self, DISTURBANCE_PARAMETERS)
+
+
+DISTURBANCE_PARAMETERS: tuple[ParamSpec, ...] = (
+    field_spec(
+        DisturbanceParams,
+        "flow_mps",
+        "float[3]",
+        "background flow, world frame",
+        "m/s",
+        low=-0.1,
+        high=0.1,
+    ),
+    field_spec(
+        DisturbanceParams,
+        "disturbance_omega_radps",
+        "float[3]",
+        "disturbance angular velocity, body frame",
+        "rad/s",
+        low=-10.0,
+        high=10.0,
+    ),
+    field_spec(
+        DisturbanceParams,
+        "thrust_efficiency",
+        "float[3]",
+        "per-helix efficiency (mismatch)",
+        low=0.0,
+        high=2.0,
+    ),
+    field_spec(
+        DisturbanceParams,
+        "brownian_translation_m2ps",
+        "float",
+        "translational diffusion D_t",
+        "m^2/s",
+        low=0.0,
+        high=1e-9,
+    ),
+    field_spec(
+        DisturbanceParams,
+        "brownian_rotation_rad2ps",
+        "float",
+        "rotational diffusion D_r",
+        "rad^2/s",
+        low=0.0,
+        high=1.0,
+    ),
+    field_spec(
+        DisturbanceParams,
+        "actuator_time_constant_s",
+        "float",
+        "first-order lag of the helix rates (0 = none)",
+        "s",
+        low=0.0,
+        high=10.0,
+    ),
+)
 
 
 @dataclass(frozen=True)
@@ -101,8 +132,32 @@ class SensorParams:
     latency_s: float = 0.0
 
     def __post_init__(self) -> None:
-        for name in ("position_noise_m", "angle_noise_rad", "latency_s"):
-            _set(self, name, _check_finite(name, getattr(self, name), minimum=0.0))
+        check_fields(self, SENSOR_PARAMETERS)
+
+
+SENSOR_PARAMETERS: tuple[ParamSpec, ...] = (
+    field_spec(
+        SensorParams,
+        "position_noise_m",
+        "float",
+        "pose position noise std, per axis",
+        "m",
+        low=0.0,
+        high=1e-3,
+    ),
+    field_spec(
+        SensorParams,
+        "angle_noise_rad",
+        "float",
+        "pose angle noise std, per axis",
+        "rad",
+        low=0.0,
+        high=0.5,
+    ),
+    field_spec(
+        SensorParams, "latency_s", "float", "pose measurement latency", "s", low=0.0, high=1.0
+    ),
+)
 
 
 @dataclass(frozen=True)
@@ -122,99 +177,24 @@ class SimConfig:
         ):
             if not isinstance(getattr(self, name), kind):
                 raise ValueError(f"{name} must be a {kind.__name__}")
-        if isinstance(self.seed, bool) or not isinstance(self.seed, int) or self.seed < 0:
-            raise ValueError(f"seed must be a non-negative integer, got {self.seed!r}")
+        check_fields(self, (SEED_PARAMETER,))
 
 
-@dataclass(frozen=True)
-class ParamSpec:
-    """One entry of the flat parameter namespace.
-
-    ``group`` is the :class:`SimConfig` field holding it (``"plant"``, ``"disturbance"``,
-    ``"sensor"``) or ``"sim"`` for ``seed``; ``type_name`` is one of ``float``, ``int``,
-    ``bool``, ``str``, ``float[3]``.
-    """
-
-    name: str
-    type_name: str
-    unit: str
-    default: object
-    description: str
-    group: str
-
-
-def _spec(group: str, name: str, type_name: str, unit: str, description: str) -> ParamSpec:
-    defaults = {
-        "plant": PlantParams(),
-        "disturbance": DisturbanceParams(),
-        "sensor": SensorParams(),
-        "sim": SimConfig(),
-    }
-    return ParamSpec(name, type_name, unit, getattr(defaults[group], name), description, group)
-
-
-PARAMETERS: tuple[ParamSpec, ...] = (
-    _spec("plant", "c1", "float", "mm/s/Hz", "forward speed per unit rate sum (eq 21)"),
-    _spec("plant", "c2", "float", "rad/s/Hz", "roll rate per unit rate sum (eq 22)"),
-    _spec("plant", "c3", "float", "rad/s/Hz", "pitch rate per unit (2 w1 - w2 - w3) (eq 23)"),
-    _spec("plant", "c4", "float", "rad/s/Hz", "yaw rate per unit (w2 - w3) (eq 24, sign fixed)"),
-    _spec("plant", "helix_offset_mm", "float", "mm", "helix axis distance a from body X"),
-    _spec("plant", "omega_max_hz", "float", "Hz", "limit of each helix rate"),
-    _spec("plant", "model", "str", "", "rigid (SO(3)) or euler (eqs 21-25 literally)"),
-    _spec("plant", "printed_yaw_sign", "bool", "", "use eq 24 as printed: C4 (w3 - w2)"),
-    _spec("disturbance", "flow_mps", "float[3]", "m/s", "background flow, world frame"),
-    _spec(
-        "disturbance",
-        "disturbance_omega_radps",
-        "float[3]",
-        "rad/s",
-        "disturbance angular velocity, body frame",
-    ),
-    _spec("disturbance", "thrust_efficiency", "float[3]", "", "per-helix efficiency (mismatch)"),
-    _spec(
-        "disturbance", "brownian_translation_m2ps", "float", "m^2/s", "translational diffusion D_t"
-    ),
-    _spec(
-        "disturbance", "brownian_rotation_rad2ps", "float", "rad^2/s", "rotational diffusion D_r"
-    ),
-    _spec(
-        "disturbance",
-        "actuator_time_constant_s",
-        "float",
-        "s",
-        "first-order lag of the helix rates (0 = none)",
-    ),
-    _spec("sensor", "position_noise_m", "float", "m", "pose position noise std, per axis"),
-    _spec("sensor", "angle_noise_rad", "float", "rad", "pose angle noise std, per axis"),
-    _spec("sensor", "latency_s", "float", "s", "pose measurement latency"),
-    _spec("sim", "seed", "int", "", "seed of all plant and sensor randomness"),
+SEED_PARAMETER = field_spec(
+    SimConfig, "seed", "int", "seed of all plant and sensor randomness", low=0, high=2**31 - 1
 )
 
-_SPECS = {spec.name: spec for spec in PARAMETERS}
-_TRUE = ("true", "1", "yes", "on")
-_FALSE = ("false", "0", "no", "off")
-
-
-def _parse(spec: ParamSpec, value):
-    """Convert a string (or pass a typed value through) for ``spec``; dataclasses validate."""
-    if not isinstance(value, str):
-        return value
-    text = value.strip()
-    try:
-        if spec.type_name == "float":
-            return float(text)
-        if spec.type_name == "int":
-            return int(text)
-        if spec.type_name == "bool":
-            if text.lower() in _TRUE + _FALSE:
-                return text.lower() in _TRUE
-            raise ValueError
-        if spec.type_name == "float[3]":
-            parts = text.strip("[]()").replace(",", " ").split()
-            return tuple(float(part) for part in parts)
-    except ValueError:
-        raise ValueError(f"{spec.name}: cannot read {value!r} as {spec.type_name}") from None
-    return text
+#: The flat namespace: every plant, disturbance and sensor parameter and the seed.
+PARAMETERS: tuple[ParamSpec, ...] = (
+    PLANT_PARAMETERS + DISTURBANCE_PARAMETERS + SENSOR_PARAMETERS + (SEED_PARAMETER,)
+)
+_SPECS = by_name(PARAMETERS)
+_GROUPS = {
+    **{spec.name: "plant" for spec in PLANT_PARAMETERS},
+    **{spec.name: "disturbance" for spec in DISTURBANCE_PARAMETERS},
+    **{spec.name: "sensor" for spec in SENSOR_PARAMETERS},
+    SEED_PARAMETER.name: "sim",
+}
 
 
 def config_from_overrides(
@@ -235,18 +215,9 @@ def config_from_overrides(
         For an unknown name (the message lists the known ones) or an invalid value.
     """
     config = SimConfig() if base is None else base
-    unknown = sorted(set(overrides) - set(_SPECS))
-    if unknown:
-        raise ValueError(f"unknown parameter(s) {', '.join(unknown)}; known: {', '.join(_SPECS)}")
-    grouped: dict[str, dict[str, object]] = {
-        "plant": {},
-        "disturbance": {},
-        "sensor": {},
-        "sim": {},
-    }
-    for name, value in overrides.items():
-        spec = _SPECS[name]
-        grouped[spec.group][name] = _parse(spec, value)
+    grouped: dict[str, dict] = {"plant": {}, "disturbance": {}, "sensor": {}, "sim": {}}
+    for name, value in parse_overrides(_SPECS, overrides).items():
+        grouped[_GROUPS[name]][name] = value
     return dataclasses.replace(
         config,
         plant=dataclasses.replace(config.plant, **grouped["plant"]),
@@ -264,4 +235,4 @@ def config_to_flat(config: SimConfig) -> dict[str, object]:
         "sensor": config.sensor,
         "sim": config,
     }
-    return {spec.name: getattr(groups[spec.group], spec.name) for spec in PARAMETERS}
+    return {spec.name: getattr(groups[_GROUPS[spec.name]], spec.name) for spec in PARAMETERS}

@@ -45,81 +45,98 @@ from rclpy.node import Node
 from rosgraph_msgs.msg import Clock as ClockMsg
 from std_msgs.msg import Float64MultiArray
 
+from helix_core.parameters import ParamSpec, by_name
 from helix_msgs.srv import ResetPose
 from helix_ros.messages import pose_from_msg, pose_to_msg, rates_from_msg, s_to_stamp
 from helix_ros.node_main import run_node
-from helix_ros.parameters import (
-    NodeParameter,
-    parameter_default,
-    parameter_descriptor,
-    parameter_value,
-)
+from helix_ros.parameters import checked_changes, declare
 from helix_ros.qos import CLOCK_QOS, POSE_QOS, RATES_QOS
 from helix_sim.params import PARAMETERS, SimConfig, config_from_overrides
 from helix_sim.plant import Plant
 
 #: The node's own parameters (the plant's are :data:`helix_sim.params.PARAMETERS`).
-NODE_PARAMETERS: tuple[NodeParameter, ...] = (
-    NodeParameter("world_frame", "str", "", "world", "frame_id of pose and pose_truth"),
-    NodeParameter("pose_rate_hz", "float", "Hz", 100.0, "pose publication rate, sim time"),
-    NodeParameter(
+NODE_PARAMETERS: tuple[ParamSpec, ...] = (
+    ParamSpec("world_frame", "str", "world", "frame_id of pose and pose_truth"),
+    ParamSpec(
+        "pose_rate_hz",
+        "float",
+        100.0,
+        "pose publication rate, sim time",
+        "Hz",
+        low=0.0,
+        high=10000.0,
+        low_exclusive=True,
+    ),
+    ParamSpec(
         "integration_rate_hz",
         "float",
-        "Hz",
         1000.0,
         "plant integration rate, sim time (step = 1 / this)",
+        "Hz",
+        low=1.0,
+        high=100000.0,
     ),
-    NodeParameter(
+    ParamSpec(
         "real_time_factor",
         "float",
-        "",
         1.0,
         "sim seconds per wall second (> 1: faster than real time)",
+        low=0.01,
+        high=100.0,
     ),
-    NodeParameter(
+    ParamSpec(
         "tick_rate_hz",
         "float",
-        "Hz",
         250.0,
         "wall-clock rate of the stepping timer (each tick catches up); rates are "
         "applied at the next tick",
+        "Hz",
+        low=1.0,
+        high=1000.0,
     ),
-    NodeParameter(
+    ParamSpec(
         "rates_timeout_s",
         "float",
-        "s",
         0.5,
         "sim time without flagella_rates after which the helices stop (0 = never)",
+        "s",
+        low=0.0,
+        high=60.0,
     ),
-    NodeParameter("publish_clock", "bool", "", True, "publish sim time on /clock"),
-    NodeParameter(
+    ParamSpec("publish_clock", "bool", True, "publish sim time on /clock"),
+    ParamSpec(
         "lockstep",
         "bool",
-        "",
         False,
         "after each pose, hold sim time until flagella_rates answers (no transport "
         "delay in sim time; real_time_factor becomes an upper bound)",
     ),
-    NodeParameter(
+    ParamSpec(
         "lockstep_timeout_s",
         "float",
-        "s",
         0.1,
         "lockstep: wall time to wait for the answer before going on without it",
+        "s",
+        low=0.0,
+        high=10.0,
+        low_exclusive=True,
     ),
-    NodeParameter(
+    ParamSpec(
         "initial_position_m",
         "float[3]",
-        "m",
         (0.0, 0.0, 0.0),
         "start pose position, world frame (also the reset default)",
+        "m",
+        low=-1.0,
+        high=1.0,
     ),
-    NodeParameter(
+    ParamSpec(
         "initial_orientation_xyzw",
         "float[4]",
-        "",
         (0.0, 0.0, 0.0, 1.0),
         "start orientation, world-from-body quaternion x, y, z, w",
+        low=-1.0,
+        high=1.0,
     ),
 )
 
@@ -131,20 +148,9 @@ _LOG_PERIOD_S = 1.0
 
 
 def _check_node_parameters(values: dict) -> None:
-    """Raise ``ValueError`` with a reason if the node's own parameters are invalid."""
+    """What the specs' ranges cannot say (``ValueError`` with the reason)."""
     if not values["world_frame"].strip():
         raise ValueError("world_frame must not be empty")
-    for name in (
-        "pose_rate_hz",
-        "integration_rate_hz",
-        "real_time_factor",
-        "tick_rate_hz",
-        "lockstep_timeout_s",
-    ):
-        if values[name] <= 0.0:
-            raise ValueError(f"{name} must be > 0, got {values[name]!r}")
-    if values["rates_timeout_s"] < 0.0:
-        raise ValueError(f"rates_timeout_s must be >= 0, got {values['rates_timeout_s']!r}")
     if values["pose_rate_hz"] > values["integration_rate_hz"]:
         raise ValueError("pose_rate_hz must not exceed integration_rate_hz")
     if float(np.linalg.norm(values["initial_orientation_xyzw"])) < 1e-9:
@@ -157,13 +163,8 @@ class SimulatorNode(Node):
     def __init__(self, **kwargs):
         kwargs.setdefault("namespace", "helix")
         super().__init__("simulator", **kwargs)
-        self._specs = {spec.name: spec for spec in PARAMETERS + NODE_PARAMETERS}
-        for spec in self._specs.values():
-            self.declare_parameter(spec.name, parameter_default(spec), parameter_descriptor(spec))
-        values = {
-            name: parameter_value(spec, self.get_parameter(name).value)
-            for name, spec in self._specs.items()
-        }
+        self._specs = by_name(PARAMETERS + NODE_PARAMETERS)
+        values = declare(self, self._specs.values())
         config = self._validate(values)  # raises ValueError: a bad params file stops start-up
         self._values = values
         self._config = config
@@ -206,13 +207,8 @@ class SimulatorNode(Node):
 
     def parameters_callback(self, parameters) -> SetParametersResult:
         """Validate a parameter change as a whole; apply it only if all of it is valid."""
-        values = dict(self._values)
         try:
-            for parameter in parameters:
-                spec = self._specs.get(parameter.name)
-                if spec is None:
-                    continue  # use_sim_time and other rclpy parameters
-                values[parameter.name] = parameter_value(spec, parameter.value)
+            values = checked_changes(self._specs, parameters, self._values)
             config = self._validate(values)
         except ValueError as error:
             self.get_logger().warn(

@@ -55,14 +55,14 @@ def test_parameter_spec_covers_every_field_with_its_default():
         ({"mode": "fast"}, "mode must be one of"),
         ({"omega_max_hz": 0.0}, "omega_max_hz must be in"),
         ({"p_gain": -1.0}, "p_gain must be in"),
-        ({"coarse_p_gain": math.nan}, "coarse_p_gain must be a finite number"),
+        ({"coarse_p_gain": math.nan}, r"coarse_p_gain must be in \(0, 100000\] Hz, got nan"),
         ({"align_threshold_rad": 1.5}, "align_threshold_rad must be in"),
         ({"realign_angle_rad": 0.1}, "realign_angle_rad must exceed align_threshold_rad"),
         ({"switch_hysteresis_rad": -0.01}, "switch_hysteresis_rad must be in"),
         ({"reacquire_factor": 0.5}, "reacquire_factor must be in"),
         ({"fuzzy_error_max": 2.0}, "fuzzy_error_max must be in"),
         ({"fuzzy_implication": "sum"}, "fuzzy_implication must be one of"),
-        ({"pi_kp": True}, "pi_kp must be a finite number"),
+        ({"pi_kp": True}, "pi_kp must be a number, got True"),
     ],
 )
 def test_bad_parameters_are_refused_with_a_reason(overrides, match):

@@ -27,6 +27,7 @@ from helix_ros.messages import pose_to_msg, rates_from_msg, s_to_stamp  # noqa: 
 from helix_ros.qos import CLOCK_QOS, GOAL_POSE_QOS, GOAL_QOS, POSE_QOS, RATES_QOS, STATE_QOS  # noqa: E402
 from helix_sim.params import SimConfig  # noqa: E402
 from helix_sim.plant import Plant  # noqa: E402
+from support.parameters import assert_refused  # noqa: E402
 from support.probe import Probe, spinning  # noqa: E402
 from support.ros import spin_until  # noqa: E402
 
@@ -347,27 +348,26 @@ def test_sim_time_watchdog_and_wall_clock_fallback(ros_context):
     "name, value, reason",
     [
         ("law", "pid", "law must be one of"),
-        ("mode", 3, "must be a string"),
-        ("p_gain", -1.0, "p_gain must be in"),
-        ("p_gain", math.nan, "finite"),
-        ("align_threshold_rad", 2.0, "align_threshold_rad must be in"),
+        ("mode", 3, "Wrong parameter type, expected 'Type.STRING' got 'Type.INTEGER'"),
+        ("p_gain", -1.0, "Parameter p_gain out of range Min: 0.0, Max: 10000.0"),
+        ("p_gain", 0.0, "p_gain must be in (0, 10000] Hz, got 0.0"),
+        ("p_gain", 60, "Wrong parameter type, expected 'Type.DOUBLE' got 'Type.INTEGER'"),
+        ("p_gain", math.nan, "Parameter p_gain out of range"),
+        ("align_threshold_rad", 2.0, "Parameter align_threshold_rad out of range"),
         ("realign_angle_rad", 0.1, "realign_angle_rad must exceed align_threshold_rad"),
-        ("omega_max_hz", "fast", "must be a number"),
-        ("pose_timeout_s", 0.0, "pose_timeout_s must be > 0"),
-        ("wall_pose_timeout_s", -1.0, ">= 0"),
+        ("omega_max_hz", "fast", "Wrong parameter type, expected 'Type.DOUBLE'"),
+        ("pose_timeout_s", 0.0, "pose_timeout_s must be in (0, 60] s, got 0.0"),
+        ("wall_pose_timeout_s", -1.0, "Parameter wall_pose_timeout_s out of range"),
         ("workspace_min_m", [0.0, 0.0, 1.0], "must be below workspace_max_m"),
-        ("workspace_max_m", [1.0, 1.0], "3 values"),
+        ("workspace_max_m", [1.0, 1.0], "workspace_max_m must be 3 numbers"),
+        ("workspace_max_m", [1.0, 1.0, 5.0], r"workspace_max_m[2] must be in [-1, 1] m"),
         ("world_frame", "", "world_frame must not be empty"),
     ],
 )
 def test_invalid_parameters_are_refused_with_a_reason(ros_context, name, value, reason):
     controller = _controller(ros_context)
     try:
-        before = controller.get_parameter(name).value
-        [result] = controller.set_parameters([Parameter(name, value=value)])
-        assert not result.successful
-        assert reason in result.reason
-        assert controller.get_parameter(name).value == before
+        assert_refused(controller, name, value, reason)
     finally:
         controller.destroy_node()
 
@@ -378,7 +378,7 @@ def test_valid_parameter_changes_reach_the_mission(ros_context):
         results = controller.set_parameters(
             [
                 Parameter("law", value="p"),
-                Parameter("p_gain", value=80),
+                Parameter("p_gain", value=80.0),
                 Parameter("pose_timeout_s", value=0.5),
             ]
         )
@@ -412,3 +412,22 @@ def test_invalid_parameter_file_stops_start_up_with_the_reason(ros_context, tmp_
     bad.write_text("/**:\n  ros__parameters:\n    law: pid\n")
     with pytest.raises(ValueError, match="law must be one of"):
         ControllerNode(context=ros_context, cli_args=["--ros-args", "--params-file", str(bad)])
+
+
+def test_descriptors_show_static_types_and_ranges(ros_context):
+    """What `ros2 param describe /helix/controller p_gain` shows comes from the spec."""
+    from rcl_interfaces.msg import ParameterType
+
+    controller = _controller(ros_context)
+    try:
+        gain, law, box = controller.describe_parameters(["p_gain", "law", "workspace_min_m"])
+        assert gain.type == ParameterType.PARAMETER_DOUBLE and not gain.dynamic_typing
+        [span] = gain.floating_point_range
+        assert (span.from_value, span.to_value) == (0.0, 1e4)
+        assert "[Hz]" in gain.description and "(0, 10000]" in gain.description
+        assert law.type == ParameterType.PARAMETER_STRING
+        assert "one of p, pi, fuzzy_pi, proposed" in law.additional_constraints
+        assert box.type == ParameterType.PARAMETER_DOUBLE_ARRAY
+        assert box.additional_constraints == "[-1, 1] (each element)"
+    finally:
+        controller.destroy_node()

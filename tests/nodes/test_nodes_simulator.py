@@ -20,6 +20,7 @@ from helix_ros.messages import pose_from_msg, rates_to_msg, stamp_to_s  # noqa: 
 from helix_ros.qos import CLOCK_QOS, POSE_QOS, RATES_QOS  # noqa: E402
 from helix_sim.params import SimConfig  # noqa: E402
 from helix_sim.plant import Plant  # noqa: E402
+from support.parameters import assert_refused  # noqa: E402
 from support.probe import Probe, spinning  # noqa: E402
 from support.ros import spin_until  # noqa: E402
 
@@ -206,17 +207,21 @@ def test_reset_service(ros_context):
 @pytest.mark.parametrize(
     "name, value, reason",
     [
-        ("pose_rate_hz", -1.0, "pose_rate_hz must be > 0"),
-        ("pose_rate_hz", math.nan, "finite"),
+        ("pose_rate_hz", -1.0, "Parameter pose_rate_hz out of range"),
+        ("pose_rate_hz", 0.0, "pose_rate_hz must be in (0, 10000] Hz"),
+        ("pose_rate_hz", math.nan, "Parameter pose_rate_hz out of range"),
         ("pose_rate_hz", 5000.0, "must not exceed integration_rate_hz"),
-        ("real_time_factor", "fast", "must be a number"),
-        ("flow_mps", [0.0, 1.0], "3 values"),
-        ("flow_mps", [0.0, math.inf, 0.0], "finite"),
-        ("thrust_efficiency", [1.0, -1.0, 1.0], ">= 0"),
+        ("real_time_factor", "fast", "Wrong parameter type, expected 'Type.DOUBLE'"),
+        ("real_time_factor", 1e6, "Parameter real_time_factor out of range"),
+        ("latency_s", 1e9, "Parameter latency_s out of range"),
+        ("c1", -1.0, "Parameter c1 out of range"),
+        ("flow_mps", [0.0, 1.0], "flow_mps must be 3 numbers"),
+        ("flow_mps", [0.0, math.inf, 0.0], "flow_mps[1] must be in [-0.1, 0.1] m/s, got inf"),
+        ("thrust_efficiency", [1.0, -1.0, 1.0], "thrust_efficiency[1] must be in [0, 2]"),
         ("model", "quantum", "model must be one of"),
-        ("seed", -3, "seed"),
-        ("seed", 1.5, "integer"),
-        ("printed_yaw_sign", 1, "true or false"),
+        ("seed", -3, "Parameter seed out of range"),
+        ("seed", 1.5, "Wrong parameter type, expected 'Type.INTEGER'"),
+        ("printed_yaw_sign", 1, "Wrong parameter type, expected 'Type.BOOL'"),
         ("initial_orientation_xyzw", [0.0, 0.0, 0.0, 0.0], "non-zero"),
         ("world_frame", " ", "world_frame"),
     ],
@@ -224,11 +229,7 @@ def test_reset_service(ros_context):
 def test_invalid_parameters_are_refused_with_a_reason(ros_context, name, value, reason):
     sim = _simulator(ros_context)
     try:
-        before = sim.get_parameter(name).value
-        [result] = sim.set_parameters([Parameter(name, value=value)])
-        assert not result.successful
-        assert reason in result.reason
-        assert sim.get_parameter(name).value == before
+        assert_refused(sim, name, value, reason)
     finally:
         sim.destroy_node()
 
@@ -242,7 +243,7 @@ def test_valid_parameter_changes_apply(ros_context):
         assert all(r.successful for r in results)
         assert sim.plant.config.plant.c1 == 0.03
         assert sim.plant.config.disturbance.flow_mps == (0.0, 1e-6, 0.0)
-        [result] = sim.set_parameters([Parameter("real_time_factor", value=2)])  # int is fine
+        [result] = sim.set_parameters([Parameter("real_time_factor", value=2.0)])
         assert result.successful
     finally:
         sim.destroy_node()
@@ -259,7 +260,7 @@ def test_shipped_yaml_loads_and_remaps_apply(ros_context):
             "--params-file",
             str(SIM_YAML),
             "-p",
-            "pose_rate_hz:=50",
+            "pose_rate_hz:=50.0",
             "-r",
             "__ns:=/robot2",
         ],
@@ -278,5 +279,5 @@ def test_invalid_parameter_file_stops_start_up_with_the_reason(ros_context, tmp_
 
     bad = tmp_path / "bad.yaml"
     bad.write_text("/**:\n  ros__parameters:\n    thrust_efficiency: [1.0, 1.0]\n")
-    with pytest.raises(ValueError, match="thrust_efficiency must have 3 values"):
+    with pytest.raises(ValueError, match="thrust_efficiency must be 3 numbers"):
         SimulatorNode(context=ros_context, cli_args=["--ros-args", "--params-file", str(bad)])

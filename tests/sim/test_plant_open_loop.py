@@ -166,7 +166,7 @@ def test_help_lists_every_parameter_with_unit_and_default(capsys):
         (["--rates", "1", "2", "3", "--duration", "1", "--param", "c1"], "expects NAME=VALUE"),
         (
             ["--rates", "1", "2", "3", "--duration", "1", "--param", "omega_max_hz=0"],
-            "omega_max_hz must be > 0",
+            "omega_max_hz must be in (0, 1000] Hz",
         ),
         (["--rates", "1", "2", "3", "--duration", "1", "--model", "quaternion"], "invalid choice"),
         (

@@ -2,7 +2,6 @@
 
 import dataclasses
 import math
-import pathlib
 
 import pytest
 from numpy.testing import assert_allclose
@@ -44,33 +43,37 @@ def test_millimetre_lengths_convert_to_si():
 @pytest.mark.parametrize(
     "kind, kwargs, match",
     [
-        (PlantParams, {"c1": math.nan}, "c1 must be finite"),
+        (PlantParams, {"c1": math.nan}, r"c1 must be in \(0, 1\] mm/s/Hz, got nan"),
         (PlantParams, {"c4": "0.1"}, "c4 must be a number"),
-        (PlantParams, {"omega_max_hz": 0.0}, "omega_max_hz must be > 0"),
-        (PlantParams, {"omega_max_hz": -5.0}, "omega_max_hz must be > 0"),
-        (PlantParams, {"helix_offset_mm": 0.0}, "helix_offset_mm must be > 0"),
+        (PlantParams, {"omega_max_hz": 0.0}, r"omega_max_hz must be in \(0, 1000\] Hz"),
+        (PlantParams, {"omega_max_hz": -5.0}, r"omega_max_hz must be in \(0, 1000\] Hz"),
+        (PlantParams, {"helix_offset_mm": 0.0}, r"helix_offset_mm must be in \(0, 10\] mm"),
         (PlantParams, {"model": "quaternion"}, "model must be one of rigid, euler"),
-        (PlantParams, {"printed_yaw_sign": 1}, "printed_yaw_sign must be a bool"),
-        (DisturbanceParams, {"flow_mps": (0.0, 1.0)}, "flow_mps must be a 3-vector"),
-        (DisturbanceParams, {"flow_mps": "0,0,0"}, "flow_mps must be a 3-vector"),
+        (PlantParams, {"printed_yaw_sign": 1}, "printed_yaw_sign must be true or false"),
+        (DisturbanceParams, {"flow_mps": (0.0, 1.0)}, "flow_mps must be 3 numbers"),
+        (DisturbanceParams, {"flow_mps": "0,0,0"}, "flow_mps must be 3 numbers"),
         (
             DisturbanceParams,
             {"disturbance_omega_radps": (0, math.inf, 0)},
-            r"disturbance_omega_radps\[1\] must be finite",
+            r"disturbance_omega_radps\[1\] must be in \[-10, 10\] rad/s, got inf",
         ),
         (
             DisturbanceParams,
             {"thrust_efficiency": (1, -0.1, 1)},
-            r"thrust_efficiency\[1\] must be >= 0",
+            r"thrust_efficiency\[1\] must be in \[0, 2\], got -0.1",
         ),
-        (DisturbanceParams, {"brownian_translation_m2ps": -1e-12}, "must be >= 0"),
-        (DisturbanceParams, {"brownian_rotation_rad2ps": math.nan}, "must be finite"),
-        (DisturbanceParams, {"actuator_time_constant_s": -0.01}, "must be >= 0"),
-        (SensorParams, {"position_noise_m": -1e-6}, "position_noise_m must be >= 0"),
-        (SensorParams, {"angle_noise_rad": math.nan}, "angle_noise_rad must be finite"),
-        (SensorParams, {"latency_s": -0.1}, "latency_s must be >= 0"),
-        (SimConfig, {"seed": -1}, "seed must be a non-negative integer"),
-        (SimConfig, {"seed": 1.5}, "seed must be a non-negative integer"),
+        (DisturbanceParams, {"brownian_translation_m2ps": -1e-12}, r"must be in \[0, 1e-09\]"),
+        (DisturbanceParams, {"brownian_rotation_rad2ps": math.nan}, "got nan"),
+        (DisturbanceParams, {"actuator_time_constant_s": -0.01}, r"must be in \[0, 10\] s"),
+        (SensorParams, {"position_noise_m": -1e-6}, r"position_noise_m must be in \[0, 0.001\] m"),
+        (
+            SensorParams,
+            {"angle_noise_rad": math.nan},
+            r"angle_noise_rad must be in \[0, 0.5\] rad, got nan",
+        ),
+        (SensorParams, {"latency_s": -0.1}, r"latency_s must be in \[0, 1\] s"),
+        (SimConfig, {"seed": -1}, r"seed must be in \[0, 2.14748e\+09\]"),
+        (SimConfig, {"seed": 1.5}, "seed must be an integer"),
         (SimConfig, {"plant": DisturbanceParams()}, "plant must be a PlantParams"),
     ],
 )
@@ -80,8 +83,8 @@ def test_invalid_values_raise_a_clear_error(kind, kwargs, match):
 
 
 def test_vectors_are_stored_as_float_tuples_and_params_are_frozen():
-    disturbance = DisturbanceParams(flow_mps=[0, 1, 2])
-    assert disturbance.flow_mps == (0.0, 1.0, 2.0) and isinstance(disturbance.flow_mps, tuple)
+    disturbance = DisturbanceParams(flow_mps=[0, 0.001, 0.002])
+    assert disturbance.flow_mps == (0.0, 0.001, 0.002) and isinstance(disturbance.flow_mps, tuple)
     with pytest.raises(dataclasses.FrozenInstanceError):
         disturbance.flow_mps = (0.0, 0.0, 0.0)
 
@@ -133,9 +136,9 @@ def test_overrides_accept_typed_values_and_keep_the_base():
         ({"c1": "fast"}, "c1: cannot read 'fast' as float"),
         ({"seed": "1.5"}, "seed: cannot read '1.5' as int"),
         ({"printed_yaw_sign": "maybe"}, "printed_yaw_sign: cannot read 'maybe' as bool"),
-        ({"flow_mps": "1,2"}, "flow_mps must be a 3-vector"),
+        ({"flow_mps": "1,2"}, "flow_mps must be 3 numbers"),
         ({"flow_mps": "1,x,2"}, "flow_mps: cannot read"),
-        ({"omega_max_hz": "-1"}, "omega_max_hz must be > 0"),
+        ({"omega_max_hz": "-1"}, r"omega_max_hz must be in \(0, 1000\] Hz"),
         ({"model": "magic"}, "model must be one of"),
     ],
 )
@@ -144,19 +147,26 @@ def test_bad_overrides_raise(overrides, match):
         config_from_overrides(overrides)
 
 
-def test_the_docs_table_lists_every_parameter_with_its_default():
-    text = (pathlib.Path(__file__).resolve().parents[2] / "docs" / "plant.md").read_text()
-    rows = {
-        line.split("|")[1].strip().strip("`"): line
-        for line in text.splitlines()
-        if line.startswith("| `")
-    }
+def test_every_number_has_a_finite_range_that_holds_its_default():
     for spec in PARAMETERS:
-        cells = [cell.strip() for cell in rows[spec.name].split("|")[1:-1]]
-        assert cells[:5] == [
-            f"`{spec.name}`",
-            spec.type_name,
-            spec.unit or "-",
-            f"`{spec.default}`",
-            spec.group,
-        ]
+        if spec.type_name in ("float", "int") or spec.is_array:
+            assert math.isfinite(spec.low) and math.isfinite(spec.high), spec.name
+            assert spec.check(spec.default) == spec.default
+
+
+@pytest.mark.parametrize(
+    "overrides, match",
+    [
+        ({"c1": "-1"}, r"c1 must be in \(0, 1\] mm/s/Hz, got -1"),
+        ({"latency_s": "1e9"}, r"latency_s must be in \[0, 1\] s, got 1000000000"),
+        ({"thrust_efficiency": "1,1,1e9"}, r"thrust_efficiency\[2\] must be in \[0, 2\]"),
+    ],
+)
+def test_values_outside_the_range_are_refused_and_a_good_one_is_taken(overrides, match):
+    with pytest.raises(ValueError, match=match):
+        config_from_overrides(overrides)
+    name = next(iter(overrides))
+    good = {"c1": "0.03", "latency_s": "0.05", "thrust_efficiency": "1,1,0.9"}[name]
+    assert config_to_flat(config_from_overrides({name: good}))[name] == PARAMETERS[
+        [s.name for s in PARAMETERS].index(name)
+    ].parse(good)
