@@ -61,9 +61,13 @@ class ParamSpec:
 
     def __post_init__(self) -> None:
         numeric = self.type_name in ("float", "int") or self.is_array
-        if numeric and not (self.low is not None and self.high is not None
-                            and math.isfinite(self.low) and math.isfinite(self.high)
-                            and self.low < self.high):
+        if numeric and not (
+            self.low is not None
+            and self.high is not None
+            and math.isfinite(self.low)
+            and math.isfinite(self.high)
+            and self.low < self.high
+        ):
             raise ValueError(f"{self.name}: a number needs finite bounds low < high")
         if self.type_name == "str" and not self.choices and self.low is not None:
             raise ValueError(f"{self.name}: a string has choices, not bounds")
@@ -119,11 +123,15 @@ class ParamSpec:
             if not isinstance(value, str):
                 raise ValueError(f"{self.name} must be a string, got {value!r}")
             if self.choices and value not in self.choices:
-                raise ValueError(f"{self.name} must be one of {', '.join(self.choices)}, "
-                                 f"got {value!r}")
+                raise ValueError(
+                    f"{self.name} must be one of {', '.join(self.choices)}, got {value!r}"
+                )
             return value
-        if isinstance(value, (str, bytes)) or not hasattr(value, "__len__") \
-                or len(value) != self.size:
+        if (
+            isinstance(value, (str, bytes))
+            or not hasattr(value, "__len__")
+            or len(value) != self.size
+        ):
             raise ValueError(f"{self.name} must be {self.size} numbers, got {value!r}")
         return tuple(self._number(f"{self.name}[{k}]", v) for k, v in enumerate(value))
 
@@ -159,8 +167,9 @@ def by_name(specs: Iterable[ParamSpec]) -> dict[str, ParamSpec]:
     return table
 
 
-def parse_overrides(specs: Mapping[str, ParamSpec], overrides: Mapping[str, object],
-                    what: str = "parameter") -> dict[str, object]:
+def parse_overrides(
+    specs: Mapping[str, ParamSpec], overrides: Mapping[str, object], what: str = "parameter"
+) -> dict[str, object]:
     """``{name: checked value}`` of ``overrides`` (strings or typed values).
 
     Raises ``ValueError`` naming an unknown entry (with the known names) or a bad value.
@@ -178,8 +187,9 @@ def check_fields(instance, specs: Iterable[ParamSpec]) -> None:
         object.__setattr__(instance, spec.name, spec.check(getattr(instance, spec.name)))
 
 
-def field_spec(cls, name: str, type_name: str, description: str, unit: str = "",
-               **limits) -> ParamSpec:
+def field_spec(
+    cls, name: str, type_name: str, description: str, unit: str = "", **limits
+) -> ParamSpec:
     """The spec of dataclass field ``cls.name``, with its default taken from the class
     (``limits``: ``low``, ``high``, ``low_exclusive``, ``choices``, ``read_only``)."""
     field = cls.__dataclass_fields__[name]

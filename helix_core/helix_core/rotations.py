@@ -7,11 +7,17 @@ Conventions
 - Rotation matrices are world-from-body: column ``k`` is body axis ``k`` in world
   coordinates, so ``R[:, 0]`` is the approach vector (body +X).
 - Rotation vectors are axis * angle [rad].
+
+Conversions off the per-pose path use ``scipy.spatial.transform.Rotation``; the functions the
+controller and the plant call on every step (``quat_to_axes``, ``quat_multiply``,
+``quat_from_rotvec``, ``quat_rotate``) are plain floats, where array calls cost more than the
+arithmetic.
 """
 
 from __future__ import annotations
 
 import numpy as np
+from scipy.spatial.transform import Rotation
 
 IDENTITY_XYZW = np.array([0.0, 0.0, 0.0, 1.0])
 
@@ -69,27 +75,17 @@ def quat_to_matrix(q_xyzw) -> np.ndarray:
 
 
 def matrix_to_quat(rotation) -> np.ndarray:
-    """Unit quaternion ``[x, y, z, w]`` (w >= 0) of a rotation matrix (Shepperd's method)."""
-    m = np.asarray(rotation, dtype=float)
-    trace = m[0, 0] + m[1, 1] + m[2, 2]
-    if trace > 0:
-        s = 2.0 * np.sqrt(1.0 + trace)
-        q = [(m[2, 1] - m[1, 2]) / s, (m[0, 2] - m[2, 0]) / s, (m[1, 0] - m[0, 1]) / s, 0.25 * s]
-    elif m[0, 0] > m[1, 1] and m[0, 0] > m[2, 2]:
-        s = 2.0 * np.sqrt(1.0 + m[0, 0] - m[1, 1] - m[2, 2])
-        q = [0.25 * s, (m[0, 1] + m[1, 0]) / s, (m[0, 2] + m[2, 0]) / s, (m[2, 1] - m[1, 2]) / s]
-    elif m[1, 1] > m[2, 2]:
-        s = 2.0 * np.sqrt(1.0 + m[1, 1] - m[0, 0] - m[2, 2])
-        q = [(m[0, 1] + m[1, 0]) / s, 0.25 * s, (m[1, 2] + m[2, 1]) / s, (m[0, 2] - m[2, 0]) / s]
-    else:
-        s = 2.0 * np.sqrt(1.0 + m[2, 2] - m[0, 0] - m[1, 1])
-        q = [(m[0, 2] + m[2, 0]) / s, (m[1, 2] + m[2, 1]) / s, 0.25 * s, (m[1, 0] - m[0, 1]) / s]
-    q = np.array(q)
-    return quat_normalize(-q if q[3] < 0 else q)
+    """Unit quaternion ``[x, y, z, w]`` (w >= 0) of a rotation matrix."""
+    q = Rotation.from_matrix(np.asarray(rotation, dtype=float)).as_quat()
+    return -q if q[3] < 0 else q
 
 
 def euler_zyx_to_matrix(roll_rad: float, pitch_rad: float, yaw_rad: float) -> np.ndarray:
-    """``R = Rz(yaw) Ry(pitch) Rx(roll)``: the paper's (Omega_x, Omega_y, Omega_z) convention."""
+    """``R = Rz(yaw) Ry(pitch) Rx(roll)``: the paper's (Omega_x, Omega_y, Omega_z) convention.
+
+    Built from the three elementary rotations (not through a quaternion), so that at pitch =
+    +-pi/2 the matrix has its exact gimbal-lock entries.
+    """
     cr, sr = np.cos(roll_rad), np.sin(roll_rad)
     cp, sp = np.cos(pitch_rad), np.sin(pitch_rad)
     cy, sy = np.cos(yaw_rad), np.sin(yaw_rad)
