@@ -40,11 +40,11 @@ def descriptor(spec: ParamSpec) -> ParameterDescriptor:
         description=spec.describe(),
         read_only=spec.read_only,
     )
-    if spec.type_name == "float":
+    if spec.low is not None and spec.high is not None and spec.type_name == "float":
         result.floating_point_range = [
             FloatingPointRange(from_value=spec.low, to_value=spec.high, step=0.0)
         ]
-    elif spec.type_name == "int":
+    elif spec.low is not None and spec.high is not None and spec.type_name == "int":
         result.integer_range = [
             IntegerRange(from_value=int(spec.low), to_value=int(spec.high), step=1)
         ]
