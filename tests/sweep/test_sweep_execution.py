@@ -72,22 +72,27 @@ def test_a_killed_worker_still_gives_every_row_exactly_once():
 
     runs = fig3_runs(seeds=3, duration_s=20.0, p_gain=[20, 50, 100, 200])
     rows = []
+    lost: list[str] = []
     with dask_client(None, 2) as own:
-        pids = own.run(os.getpid)
-        victim = next(iter(pids.values()))
+        address, victim = next(iter(own.run(os.getpid).items()))
 
         def on_row(row):
-            if not rows:  # both workers are busy now: kill one mid-run
+            if not rows:  # both workers have tasks now: kill one with its tasks in hand
+                lost.extend(own.processing([address])[address])
                 os.kill(victim, signal.SIGKILL)
             rows.append(row)
 
         execute(runs, on_row, own, runs_per_task=2)
         after = set(own.run(os.getpid).values())
+    assert lost, "the killed worker had no task"
     assert victim not in after  # the nanny started a new worker process
     assert sorted(row["run_id"] for row in rows) == sorted(run.run_id for run in runs)
     assert {row["status"] for row in rows} == {"ok"}
-    # the rerun runs give the same results as in-process runs
-    expected = comparable(run_one(run) for run in runs[:4])
+    # the runs of the lost tasks, run again elsewhere, give what an in-process run gives
+    first_ids = {key.split("-")[2] for key in lost}
+    index = {run.run_id: i for i, run in enumerate(runs)}
+    rerun = [runs[index[rid] + k] for rid in first_ids for k in (0, 1)]
+    expected = comparable(run_one(run) for run in rerun)
     assert {k: v for k, v in comparable(rows).items() if k in expected} == expected
 
 
