@@ -5,12 +5,13 @@ Run from the repository root::
     .venv/bin/python bench/sweep_scaling.py [--runs N]
 
 The same grid of Fig. 6 missions (coarse_p_gain x swim_gain_hz_per_m, with camera noise so
-the seeds differ) runs twice in this one process: first as the plain loop of ``sweep
---workers 0``, then on the LocalCluster ``sweep`` starts (2 worker processes, one thread each).
-Both are warmed first (one run each, which builds the fuzzy surface), and the cluster's start
-is not timed. Prints runs per second of both and their ratio (target >= 1.7 on 2 workers),
-and the scheduling overhead per run against the mean Fig. 6 run of the loop (target <= 5 %),
-measured two ways:
+the seeds differ) runs twice in this one process: as the plain loop of ``sweep --workers 0``
+and on the LocalCluster ``sweep`` starts (2 worker processes, one thread each). The two arms
+alternate in ``--rounds`` parts of the grid (loop, cluster, loop, cluster, ...), so a change
+of the machine's load hits both; both are warmed (one run, which builds the fuzzy surface),
+and the cluster's start is not timed. Prints runs per second of both and their ratio (target
+>= 1.7 on 2 workers), and the scheduling overhead per run against the mean Fig. 6 run of the
+loop (target <= 5 %), measured two ways:
 
 - wall: 2 x the distributed wall time minus the runs' own wall time inside the workers, per
   run (idle workers count as overhead; other processes on the machine inflate it);
@@ -61,21 +62,35 @@ def _timed(runs, client=None) -> tuple[float, list[dict]]:
 def main(argv=None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--runs", type=int, default=120, help="runs per arm (default 120)")
+    parser.add_argument(
+        "--rounds", type=int, default=3, help="alternations of the two arms (default 3)"
+    )
     args = parser.parse_args(argv)
     warnings.simplefilter("ignore", DeprecationWarning)
-    print(f"command: .venv/bin/python bench/sweep_scaling.py --runs {args.runs}")
+    print(
+        f"command: .venv/bin/python bench/sweep_scaling.py --runs {args.runs} "
+        f"--rounds {args.rounds}"
+    )
     print(f"load average before: {' '.join(f'{x:.2f}' for x in os.getloadavg())}")
     runs = _runs(args.runs)
     warm = _runs(args.runs + 1)[-1]
     run_one(warm)
-    sequential_s, sequential = _timed(runs)
-    with dask_client(None, WORKERS) as client:
-        client.run(run_one, warm)
-        workers_cpu_s = sum(client.run(time.process_time).values())
-        client_cpu_s = time.process_time()
-        distributed_s, distributed = _timed(runs, client)
-        client_cpu_s = time.process_time() - client_cpu_s
-        workers_cpu_s = sum(client.run(time.process_time).values()) - workers_cpu_s
+    sequential_s = distributed_s = client_cpu_s = workers_cpu_s = 0.0
+    sequential: list[dict] = []
+    distributed: list[dict] = []
+    for part in (runs[k :: args.rounds] for k in range(args.rounds)):
+        wall, rows = _timed(part)
+        sequential_s += wall
+        sequential += rows
+        with dask_client(None, WORKERS) as client:
+            client.run(run_one, warm)
+            workers_before = sum(client.run(time.process_time).values())
+            client_before = time.process_time()
+            wall, rows = _timed(part, client)
+            client_cpu_s += time.process_time() - client_before
+            workers_cpu_s += sum(client.run(time.process_time).values()) - workers_before
+        distributed_s += wall
+        distributed += rows
     assert all(row["status"] == "ok" for row in sequential + distributed)
     n = len(runs)
     mean_run_s = sum(row["wall_time_s"] for row in sequential) / n

@@ -18,10 +18,18 @@ from distributed.diagnostics.plugin import WorkerPlugin
 
 from helix_core.cli import UsageError
 
-#: Dask settings of the embedded cluster: the event-loop health tick every 0.5 s instead of
-#: every 20 ms halves the idle CPU of the scheduler + client process (30 -> 15 ms/s, measured),
-#: which shares the cores with the workers.
-LOCAL_CLUSTER_CONFIG = {"distributed.admin.tick.interval": "500ms"}
+#: Dask settings of the embedded cluster, which shares the cores with its workers (measured
+#: on this 2-core machine): the event-loop health tick every 0.5 s instead of every 20 ms
+#: halves the idle CPU of the scheduler + client process (30 -> 15 ms/s); no statistical
+#: profiler in the workers (it samples the running task every 10 ms for a dashboard that is
+#: off: 4 % of a Fig. 6 run's CPU) and their memory and system monitors every 1 s / 2 s
+#: instead of 0.1 s / 0.5 s (together 90.6 -> 85.2 ms of worker CPU per Fig. 6 run).
+LOCAL_CLUSTER_CONFIG = {
+    "distributed.admin.tick.interval": "500ms",
+    "distributed.worker.profile.enabled": False,
+    "distributed.worker.memory.monitor-interval": "1s",
+    "distributed.admin.system-monitor.interval": "2s",
+}
 
 
 class IgnoreCtrlC(WorkerPlugin):
