@@ -106,9 +106,17 @@ def test_the_cli_on_an_existing_scheduler_matches_the_in_process_loop(tmp_path, 
     assert comparable(a) == comparable(b)
     assert (tmp_path / "b" / "summary.csv").read_text().count("\n") == 3
     # the same command again runs nothing
+    capsys.readouterr()
     assert sweep.main([*args, "--workers", "0", "--out", str(tmp_path / "a")]) == 0
     assert "4 already in" in capsys.readouterr().err
     assert ResultStore(tmp_path / "a").read_table().num_rows == 4
+    # `sweep summary DIR` prints one line per cell
+    assert sweep.main(["summary", str(tmp_path / "b")]) == 0
+    table = capsys.readouterr().out.splitlines()
+    assert table[0].split()[:3] == ["case", "p_gain", "runs"]
+    assert [line.split()[1] for line in table[1:]] == ["20", "100"]
+    assert sweep.main(["summary", str(tmp_path / "empty")]) == 2
+    assert "holds no sweep results" in capsys.readouterr().err
 
 
 def test_plot_writes_a_png_heat_map_of_two_axes(tmp_path):

@@ -107,3 +107,20 @@ def test_the_summary_gives_each_cell_its_converged_fraction_and_percentiles(tmp_
     # the seeds differ: sensor noise is seeded
     assert len({r["metric.final_heading_error_deg"] for r in table.to_pylist()}) == 6
     assert pq.read_table(store.part_files()[0]).num_rows >= 1
+
+
+def test_progress_prints_plain_lines_with_rate_and_eta_off_a_terminal():
+    import io
+
+    from helix_experiments.sweep_run import Progress
+
+    stream = io.StringIO()
+    progress = Progress(3, stream=stream, plain_interval_s=3600.0)
+    for status in ("ok", "failed", "ok"):
+        progress.update({"status": status})
+    progress.close()
+    lines = stream.getvalue().splitlines()
+    assert len(lines) == 2  # the first row, then the last (the interval holds the middle)
+    assert lines[0].startswith("[") and "1/3 (33 %), 0 failed" in lines[0]
+    assert "3/3 (100 %), 1 failed" in lines[1] and "runs/s" in lines[1] and "ETA" in lines[1]
+    assert "\r" not in stream.getvalue()
