@@ -8,10 +8,11 @@ The same grid of Fig. 6 missions (coarse_p_gain x swim_gain_hz_per_m, with camer
 the seeds differ) runs twice in this one process: as the plain loop of ``sweep --workers 0``
 and on the LocalCluster ``sweep`` starts (2 worker processes, one thread each). The two arms
 alternate in ``--rounds`` parts of the grid (loop, cluster, loop, cluster, ...), so a change
-of the machine's load hits both; both are warmed (one run, which builds the fuzzy surface),
-and the cluster's start is not timed. Prints runs per second of both and their ratio (target
->= 1.7 on 2 workers), and the scheduling overhead per run against the mean Fig. 6 run of the
-loop (target <= 5 %), measured two ways:
+of the machine's load hits both; each part runs in the batches a sweep of all the runs would
+use. Both are warmed (one run, which builds the fuzzy surface), and the cluster's start is
+not timed. Prints runs per second of both and their ratio (target >= 1.7 on 2 workers), and
+the scheduling overhead per run against the mean Fig. 6 run of the loop (target <= 5 %),
+measured two ways:
 
 - wall: 2 x the distributed wall time minus the runs' own wall time inside the workers, per
   run (idle workers count as overhead; other processes on the machine inflate it);
@@ -33,7 +34,7 @@ import warnings
 import source_paths  # noqa: F401  (the helix sources on sys.path)
 
 from helix_experiments.sweep_dask import dask_client
-from helix_experiments.sweep_run import execute, run_one
+from helix_experiments.sweep_run import batch_size, execute, run_one
 from helix_experiments.sweep_spec import expand, spec_from_mapping
 
 WORKERS = 2
@@ -52,10 +53,10 @@ def _runs(count: int):
     return expand(spec_from_mapping(spec))[:count]
 
 
-def _timed(runs, client=None) -> tuple[float, list[dict]]:
+def _timed(runs, client=None, runs_per_task=None) -> tuple[float, list[dict]]:
     rows: list[dict] = []
     start = time.perf_counter()
-    execute(runs, rows.append, client)
+    execute(runs, rows.append, client, runs_per_task)
     return time.perf_counter() - start, rows
 
 
@@ -86,7 +87,7 @@ def main(argv=None) -> int:
             client.run(run_one, warm)
             workers_before = sum(client.run(time.process_time).values())
             client_before = time.process_time()
-            wall, rows = _timed(part, client)
+            wall, rows = _timed(part, client, batch_size(len(runs), WORKERS))
             client_cpu_s += time.process_time() - client_before
             workers_cpu_s += sum(client.run(time.process_time).values()) - workers_before
         distributed_s += wall
