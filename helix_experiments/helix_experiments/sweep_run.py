@@ -11,6 +11,7 @@ the scheduler on another worker, and a task that can not be completed at all (Da
 from __future__ import annotations
 
 import datetime
+import functools
 import importlib.metadata
 import math
 import socket
@@ -28,6 +29,7 @@ MAX_RUNS_PER_TASK = 8
 RANDOM_DURATION_S = 20.0
 
 
+@functools.cache
 def _version() -> str:
     try:
         return importlib.metadata.version("helix_experiments")
