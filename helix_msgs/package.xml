@@ -3,7 +3,7 @@
 <package format="3">
   <name>helix_msgs</name>
   <version>0.1.0</version>
-  <description>Messages and services of the helix microrobot graph: Goal, ControllerState, ResetPose.</description>
+  <description>Messages and services of the helix microrobot graph: Goal, ControllerState, ResetPose, and the ReachPose action.</description>
   <maintainer email="helix@example.com">helix developers</maintainer>
   <license>Apache-2.0</license>
 
@@ -12,6 +12,9 @@
 
   <depend>std_msgs</depend>
   <depend>geometry_msgs</depend>
+  <!-- actions: the generated code needs action_msgs to build and at run time -->
+  <build_depend>action_msgs</build_depend>
+  <exec_depend>action_msgs</exec_depend>
 
   <exec_depend>rosidl_default_runtime</exec_depend>
 

@@ -37,3 +37,7 @@ float64[3] rates_hz
 
 # Why the stage is FAULT (empty otherwise).
 string fault_reason
+
+# Id of the goal pursued (UUID string, 8-4-4-4-12 hex): the ReachPose action goal's id, or one
+# the controller gave a goal / goal_pose topic message; empty without a goal.
+string goal_id
