@@ -55,6 +55,7 @@ from helix_ros.parameters import (
     parameter_value,
 )
 from helix_ros.qos import CLOCK_QOS, POSE_QOS, RATES_QOS
+from helix_sim.pacing import TIME_EPS_S, Lockstep, Pacing, PoseSchedule
 from helix_sim.params import PARAMETERS, SimConfig, config_from_overrides
 from helix_sim.plant import Plant
 
@@ -121,13 +122,20 @@ NODE_PARAMETERS: tuple[NodeParameter, ...] = (
         (0.0, 0.0, 0.0, 1.0),
         "start orientation, world-from-body quaternion x, y, z, w",
     ),
+    NodeParameter(
+        "reset_position_limit_m",
+        "float",
+        "m",
+        0.1,
+        "reset and initial positions must lie within +-this on every axis, world frame",
+    ),
 )
 
 _MAX_BACKLOG_WALL_S = 0.1
 _CLOCK_PERIOD_WALL_S = 0.01  # /clock between poses: at most this often (each costs every
 # use_sim_time node a callback)
-_TIME_EPS_S = 1e-9
 _LOG_PERIOD_S = 1.0
+_RESET_REFUSED = "reset refused: "
 
 
 def _check_node_parameters(values: dict) -> None:
@@ -147,8 +155,35 @@ def _check_node_parameters(values: dict) -> None:
         raise ValueError(f"rates_timeout_s must be >= 0, got {values['rates_timeout_s']!r}")
     if values["pose_rate_hz"] > values["integration_rate_hz"]:
         raise ValueError("pose_rate_hz must not exceed integration_rate_hz")
-    if float(np.linalg.norm(values["initial_orientation_xyzw"])) < 1e-9:
-        raise ValueError("initial_orientation_xyzw must have a non-zero norm")
+    check_pose_limits(
+        values["initial_position_m"],
+        values["initial_orientation_xyzw"],
+        values["reset_position_limit_m"],
+        "initial_position_m",
+        "initial_orientation_xyzw",
+    )
+
+
+def check_pose_limits(
+    position_m, orientation_xyzw, limit_m: float, position_name: str, orientation_name: str
+) -> None:
+    """Raise ``ValueError`` unless the position lies within +-``limit_m`` on every axis and the
+    quaternion's norm is finite and non-zero (computed as the plant computes it, so
+    (1e300, 0, 0, 0), whose norm overflows, is refused)."""
+    if not math.isfinite(limit_m) or limit_m <= 0.0:
+        raise ValueError(f"reset_position_limit_m must be finite and > 0, got {limit_m!r}")
+    position = [float(v) for v in position_m]
+    if not all(math.isfinite(v) and abs(v) <= limit_m for v in position):
+        raise ValueError(
+            f"{position_name} {position} m is not within +-{limit_m:g} m on every axis "
+            "(reset_position_limit_m)"
+        )
+    norm = float(np.sqrt(np.sum(np.square(np.asarray(orientation_xyzw, dtype=float)))))
+    if not math.isfinite(norm) or norm < 1e-9:
+        raise ValueError(
+            f"{orientation_name} must have a finite, non-zero norm, got "
+            f"{[float(v) for v in orientation_xyzw]}"
+        )
 
 
 class SimulatorNode(Node):
@@ -171,15 +206,15 @@ class SimulatorNode(Node):
             config, values["initial_position_m"], values["initial_orientation_xyzw"]
         )
         self._time_offset_s = 0.0  # sim time = offset + plant time
-        self._next_pose_s = 0.0
+        self._pacing = Pacing(values["real_time_factor"], _MAX_BACKLOG_WALL_S)
+        self._schedule = PoseSchedule(1.0 / values["pose_rate_hz"])
+        self._lockstep = Lockstep(values["lockstep_timeout_s"])
         self._last_pose_stamp_s = -math.inf
         self._last_clock_s = -math.inf
         self._last_clock_wall_s = -math.inf
         self._rates_hz = np.zeros(3)
         self._rates_time_s: float | None = None  # sim time of the last good rates message
         self._rates_stale = True
-        self._awaiting_since: float | None = None  # lockstep: wall time the last pose left
-        self._anchor()
 
         self._pose_pub = self.create_publisher(PoseStamped, "pose", POSE_QOS)
         self._truth_pub = self.create_publisher(PoseStamped, "pose_truth", POSE_QOS)
@@ -224,12 +259,14 @@ class SimulatorNode(Node):
         if config != self._config:
             self._config = config
             self._restart_plant(self._plant.position_m, self._plant.orientation_xyzw)
+        self._lockstep.timeout_s = values["lockstep_timeout_s"]
         if any(
             old[name] != values[name]
             for name in ("real_time_factor", "tick_rate_hz", "pose_rate_hz")
         ):
-            self._anchor()
-            self._next_pose_s = self.sim_time_s
+            self._pacing.real_time_factor = values["real_time_factor"]
+            self._pacing.anchor()
+            self._schedule.restart(1.0 / values["pose_rate_hz"], self.sim_time_s)
             self._start_timer()
         return SetParametersResult(successful=True)
 
@@ -245,10 +282,6 @@ class SimulatorNode(Node):
         """The plant (for tests and tools; the node owns it)."""
         return self._plant
 
-    def _anchor(self) -> None:
-        """Tie sim time to wall time from the next tick on."""
-        self._anchor_wall_s: float | None = None
-
     def _start_timer(self) -> None:
         if self._timer is not None:
             self.destroy_timer(self._timer)
@@ -257,15 +290,15 @@ class SimulatorNode(Node):
         )
 
     def _restart_plant(self, position_m, orientation_xyzw) -> None:
-        offset = self.sim_time_s
-        self._plant = Plant(
+        """A new plant at the given pose; the old one stays unless this one was built."""
+        plant = Plant(
             self._config,
             self._values["initial_position_m"],
             self._values["initial_orientation_xyzw"],
         )
-        self._plant.reset(position_m, orientation_xyzw)
-        self._time_offset_s = offset
-        self._anchor()
+        plant.reset(position_m, orientation_xyzw)
+        self._time_offset_s, self._plant = self.sim_time_s, plant
+        self._pacing.anchor()
 
     # -- callbacks -------------------------------------------------------------------------
 
@@ -284,11 +317,11 @@ class SimulatorNode(Node):
         if self._rates_stale:
             self._rates_stale = False
             self.get_logger().info("receiving flagella_rates")
-        if self._awaiting_since is not None:
-            self._awaiting_since = None
+        if self._lockstep.answer():
             self.tick_callback()  # lockstep: go on at once, not at the next tick
 
     def reset_callback(self, request, response):
+        """Validate the whole request first; only a valid one replaces the plant."""
         try:
             if request.use_initial_pose:
                 position, orientation = (
@@ -296,11 +329,19 @@ class SimulatorNode(Node):
                     self._values["initial_orientation_xyzw"],
                 )
             else:
+                p, q = request.pose.position, request.pose.orientation
+                check_pose_limits(
+                    (p.x, p.y, p.z),
+                    (q.x, q.y, q.z, q.w),
+                    self._values["reset_position_limit_m"],
+                    "position",
+                    "orientation",
+                )
                 position, orientation = pose_from_msg(request.pose)
             self._restart_plant(position, orientation)
         except ValueError as error:
             response.success = False
-            response.message = f"reset refused: {error}"
+            response.message = f"{_RESET_REFUSED}{error}"
             self.get_logger().warn(response.message, throttle_duration_sec=_LOG_PERIOD_S)
             return response
         self._rates_hz = np.zeros(3)
@@ -315,38 +356,29 @@ class SimulatorNode(Node):
 
     def tick_callback(self) -> None:
         values = self._values
-        if self._awaiting_since is not None:
-            waited_s = time.monotonic() - self._awaiting_since
-            if waited_s < values["lockstep_timeout_s"]:
-                return
+        holding, waited_s = self._lockstep.blocked(time.monotonic())
+        if holding:
+            return
+        if waited_s is not None:
             self.get_logger().warn(
                 f"lockstep: no flagella_rates {waited_s:.3f} s after the pose; going on",
                 throttle_duration_sec=5.0,
             )
-            self._awaiting_since = None
-        rtf = values["real_time_factor"]
-        if self._anchor_wall_s is None:
-            self._anchor_wall_s = time.monotonic()
-            self._anchor_sim_s = self.sim_time_s
-        behind_wall_s = (
-            time.monotonic() - self._anchor_wall_s - (self.sim_time_s - self._anchor_sim_s) / rtf
-        )
-        if behind_wall_s > _MAX_BACKLOG_WALL_S:
-            if not values["lockstep"]:  # in lockstep, waiting for the controller is the point
-                self.get_logger().warn(
-                    f"simulator {behind_wall_s:.3f} s behind real_time_factor {rtf:g}: "
-                    "dropping the backlog (the machine is too slow for this factor)",
-                    throttle_duration_sec=5.0,
-                )
-            self._anchor_wall_s = time.monotonic() - _MAX_BACKLOG_WALL_S
-            self._anchor_sim_s = self.sim_time_s
-        target_s = self._anchor_sim_s + (time.monotonic() - self._anchor_wall_s) * rtf
+        target_s, dropped_wall_s = self._pacing.target_s(time.monotonic(), self.sim_time_s)
+        if dropped_wall_s > 0.0 and not values["lockstep"]:
+            # in lockstep, waiting for the controller is the point
+            self.get_logger().warn(
+                f"simulator {dropped_wall_s:.3f} s behind real_time_factor "
+                f"{values['real_time_factor']:g}: dropping the backlog (the machine is too "
+                "slow for this factor)",
+                throttle_duration_sec=5.0,
+            )
         dt_s = 1.0 / values["integration_rate_hz"]
         rates = self._held_rates()
         # A pose due now (the first one, at the start or after a reset) goes out before the
         # plant moves; then one after every step that reaches the next pose time.
         awaiting = self._publish_due_pose()
-        while not awaiting and self.sim_time_s + dt_s <= target_s + _TIME_EPS_S:
+        while not awaiting and self.sim_time_s + dt_s <= target_s + TIME_EPS_S:
             self._plant.step(rates, dt_s)
             awaiting = self._publish_due_pose()
         if time.monotonic() - self._last_clock_wall_s >= _CLOCK_PERIOD_WALL_S:
@@ -354,13 +386,12 @@ class SimulatorNode(Node):
 
     def _publish_due_pose(self) -> bool:
         """Publish the pose if its time has come; True when lockstep now awaits the rates."""
-        if self.sim_time_s < self._next_pose_s - _TIME_EPS_S:
+        if not self._schedule.due(self.sim_time_s):
             return False
         published = self._publish_pose()
-        period = 1.0 / self._values["pose_rate_hz"]
-        self._next_pose_s = max(self._next_pose_s + period, self.sim_time_s + 0.5 * period)
+        self._schedule.advance(self.sim_time_s)
         if published and self._values["lockstep"] and self._rates_sub.get_publisher_count() > 0:
-            self._awaiting_since = time.monotonic()
+            self._lockstep.wait(time.monotonic())
             return True
         return False
 
