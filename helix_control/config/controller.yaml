@@ -15,6 +15,8 @@
     workspace_min_m: [-0.05, -0.05, -0.05]
     # upper corner of the box goals must lie in, world frame [m]
     workspace_max_m: [0.05, 0.05, 0.05]
+    # poses may lie this far outside the workspace box; farther is a bad pose [m]
+    workspace_margin_m: 0.01
     # orientation law: p, pi, fuzzy_pi or proposed (P above the switch angle, fuzzy-PI inside)
     law: "proposed"
     # paper: straight swim once aligned; steer: heading correction while swimming

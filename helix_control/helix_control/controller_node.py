@@ -11,17 +11,26 @@ Topics (relative; the node runs in ``/helix`` unless remapped with ``-r __ns:=/o
 - publishes ``flagella_rates`` (std_msgs/Float64MultiArray, helix 1, 2, 3 [Hz], layout
   labelled ``helix``) and ``controller_state`` (helix_msgs/ControllerState) once per pose, on
   every fault, on a new goal and on cancel;
-- service ``cancel`` (std_srvs/srv/Trigger): drop the goal, zero rates, IDLE.
+- service ``cancel`` (std_srvs/srv/Trigger): drop the goal, zero rates, IDLE;
+- action ``reach_pose`` (helix_msgs/action/ReachPose): a goal with an id, accepted or
+  rejected after the same checks as the ``goal`` topic, feedback while it flies (stage,
+  distance, heading error, latency; every stage change and at most every 0.1 s of wall time),
+  the result at HOLD (succeeded), on cancel (canceled, IDLE) or when a newer goal from the
+  action or a topic preempts it (aborted, the reason says by which goal). Every goal has an
+  id (a topic goal gets a new UUID); ``controller_state.goal_id`` names the one pursued.
 
-Safety. Bad input never reaches the core and never stops the node: a non-finite pose, a zero
-quaternion, a wrong frame, a stamp not newer than the last good one, a stamp more than
-``max_future_s`` ahead of the node clock, a goal outside the ``workspace_min_m`` /
-``workspace_max_m`` box or with a non-finite / zero approach each give a FAULT state with the
-reason, zero rates and a throttled warning; the last good goal is kept and the next good pose
-carries on (from ALIGN). Watchdog: a timer on the node clock (sim time under
+Safety. Bad input never reaches the core and never stops the node. The pose gate
+(:mod:`helix_control.pose_gate`) refuses a non-finite pose or one whose norm overflows, a
+zero quaternion, a wrong frame, a stamp not newer than the last good one, a stamp more than
+``max_future_s`` ahead of the node clock and a position outside the workspace box grown by
+``workspace_margin_m``; goals (topic or action) outside the ``workspace_min_m`` /
+``workspace_max_m`` box, non-finite, or with a zero / overflowing approach are refused. Each
+gives a FAULT state with the reason (``bad pose: ...`` / ``goal rejected: ...``), zero rates
+and a throttled warning; the last good goal is kept and the next good pose carries on (from
+ALIGN). Watchdogs (:mod:`helix_control.watchdog`): one on the node clock (sim time under
 ``use_sim_time``) faults "stale pose" with zero rates once no good pose has come for
 ``pose_timeout_s``; poses coming back recover it. When ``/clock`` stops the node clock stops
-too and that timer cannot fire, so a steady-clock fallback does the same after
+too and that timer cannot fire, so a steady-clock one does the same after
 ``wall_pose_timeout_s`` of wall time (0 = off). After a stale period the next pose is taken
 whatever its stamp (a restarted simulator starts its clock again at 0).
 
@@ -30,22 +39,29 @@ Threads. On wall time the ``pose`` subscription is served by a thread of its own
 (:mod:`helix_ros.cdr`): the pose -> rates path skips the executor's wait-set rebuild and
 the message objects. Every callback takes the node's lock, so the pose thread and the
 executor never interleave inside the node. On sim time the pose stays on the executor (see
-``__init__``).
+``__init__``). The action's execute callback is a coroutine on the executor that spins the
+node: it starts the goal under the lock, then awaits a future that the pose path (HOLD), a
+cancel or a newer goal completes, and wakes the executor with a guard condition; it never
+blocks the executor.
 """
 
 from __future__ import annotations
 
 import functools
+import math
 import sys
 import threading
 import time
+import uuid
 
 import numpy as np
 from builtin_interfaces.msg import Time
 from geometry_msgs.msg import PoseStamped
 from rcl_interfaces.msg import SetParametersResult
+from rclpy.action import ActionServer, CancelResponse, GoalResponse
 from rclpy.clock import Clock, ClockType
 from rclpy.node import Node
+from rclpy.task import Future
 from std_msgs.msg import Float64MultiArray
 from std_srvs.srv import Trigger
 
@@ -59,7 +75,10 @@ from helix_control.mission import (
     Stage,
     mission_params_from_overrides,
 )
+from helix_control.pose_gate import GateLimits, PoseGate
+from helix_control.watchdog import PoseWatchdog
 from helix_core.rotations import quat_to_matrix
+from helix_msgs.action import ReachPose
 from helix_msgs.msg import ControllerState
 from helix_msgs.msg import Goal as GoalMsg
 from helix_ros.dedicated_subscription import DedicatedSubscription
@@ -113,11 +132,21 @@ NODE_PARAMETERS: tuple[NodeParameter, ...] = (
         (0.05, 0.05, 0.05),
         "upper corner of the box goals must lie in, world frame",
     ),
+    NodeParameter(
+        "workspace_margin_m",
+        "float",
+        "m",
+        0.01,
+        "poses may lie this far outside the workspace box; farther is a bad pose",
+    ),
 )
 
+ACTION_NAME = "reach_pose"
 _LOG_PERIOD_S = 1.0
 _WALL_WATCHDOG_PERIOD_S = 0.1
+_FEEDBACK_PERIOD_S = 0.1
 _GOAL_REJECTED = "goal rejected: "
+_BAD_POSE = "bad pose: "
 
 
 def _check_node_parameters(values: dict) -> None:
@@ -126,15 +155,24 @@ def _check_node_parameters(values: dict) -> None:
     for name in ("pose_timeout_s", "max_future_s"):
         if values[name] <= 0.0:
             raise ValueError(f"{name} must be > 0, got {values[name]!r}")
-    if values["wall_pose_timeout_s"] < 0.0:
-        raise ValueError(
-            f"wall_pose_timeout_s must be >= 0 (0 = off), got {values['wall_pose_timeout_s']!r}"
-        )
+    for name in ("wall_pose_timeout_s", "workspace_margin_m"):
+        if values[name] < 0.0:
+            raise ValueError(f"{name} must be >= 0, got {values[name]!r}")
     low, high = values["workspace_min_m"], values["workspace_max_m"]
     if not all(a < b for a, b in zip(low, high)):
         raise ValueError(
             f"workspace_min_m {list(low)} must be below workspace_max_m {list(high)} on every axis"
         )
+
+
+def _gate_limits(values: dict) -> GateLimits:
+    return GateLimits(
+        world_frame=values["world_frame"],
+        max_future_s=values["max_future_s"],
+        workspace_min_m=values["workspace_min_m"],
+        workspace_max_m=values["workspace_max_m"],
+        workspace_margin_m=values["workspace_margin_m"],
+    )
 
 
 def _serialized(callback):
@@ -146,6 +184,34 @@ def _serialized(callback):
             return callback(self, *args)
 
     return locked
+
+
+def uuid_text(goal_uuid) -> str:
+    """The canonical text (8-4-4-4-12 hex) of a ``unique_identifier_msgs/UUID``."""
+    return str(uuid.UUID(bytes=bytes(goal_uuid.uuid)))
+
+
+class _ActionGoal:
+    """A ``reach_pose`` goal the controller has started: what its result needs."""
+
+    def __init__(self, goal_handle, goal: Goal, accepted_s: float):
+        self.handle = goal_handle
+        self.goal = goal
+        self.goal_id = uuid_text(goal_handle.goal_id)
+        self.accepted_s = accepted_s
+        self.done = Future()  # completed (under the node lock) when the goal ends
+        self.result = ReachPose.Result()
+        self.outcome = ""  # "succeed", "canceled" or "abort" once ended
+        self.effort_rev = 0.0
+        self._last_step: tuple[float, float] | None = None  # stamp [s], sum |rates| [Hz]
+        self.feedback_stage: int | None = None
+        self.feedback_wall_s = -math.inf
+
+    def add_step(self, stamp_s: float, rates_hz) -> None:
+        """Effort: sum |w_i| held from one pose to the next [Hz x s = rev]."""
+        if self._last_step is not None:
+            self.effort_rev += self._last_step[1] * (stamp_s - self._last_step[0])
+        self._last_step = (stamp_s, float(np.abs(rates_hz).sum()))
 
 
 class ControllerNode(Node):
@@ -172,14 +238,17 @@ class ControllerNode(Node):
             }
         )
         self._mission = Mission(params)
+        self._gate = PoseGate(_gate_limits(values))
+        self._clock_watchdog = PoseWatchdog(values["pose_timeout_s"])
+        self._wall_watchdog_core = PoseWatchdog(values["wall_pose_timeout_s"])
 
-        self._last_stamp_s: float | None = None
         self._last_pose: tuple[tuple, tuple] | None = None  # position [m], quaternion xyzw
-        self._watch_since_s: float | None = None  # node clock, last good pose (or start)
-        self._last_pose_wall_s = time.monotonic()
         self._stale = False
         self._published_stage: Stage | None = None
         self._loggers: dict = {}
+        self._goal_id = ""  # id of the goal pursued ("" without one)
+        self._active: _ActionGoal | None = None  # the reach_pose goal pursued, if any
+        self._started: dict[str, _ActionGoal] = {}  # reach_pose goals started, not returned
 
         self._rates_pub = self.create_publisher(Float64MultiArray, "flagella_rates", RATES_QOS)
         self._rates_bytes = rates_serializer()
@@ -201,6 +270,17 @@ class ControllerNode(Node):
             PoseStamped, "goal_pose", self.goal_pose_callback, GOAL_POSE_QOS
         )
         self._cancel_srv = self.create_service(Trigger, "cancel", self.cancel_callback)
+        # Wakes the executor when a goal ends on the pose thread, so the execute coroutine
+        # that awaits it returns the result at once.
+        self._wake = self.create_guard_condition(lambda: None)
+        self._action_server = ActionServer(
+            self,
+            ReachPose,
+            ACTION_NAME,
+            execute_callback=self.execute_callback,
+            goal_callback=self.action_goal_callback,
+            cancel_callback=self.action_cancel_callback,
+        )
         self._watchdog = None
         self._start_watchdog()
         self._wall_watchdog = self.create_timer(
@@ -211,7 +291,8 @@ class ControllerNode(Node):
         self.add_on_set_parameters_callback(self.parameters_callback)
         self.get_logger().info(
             f"law {params.law}, mode {params.mode}, frame '{values['world_frame']}', "
-            f"pose timeout {values['pose_timeout_s']:g} s; waiting for pose and goal"
+            f"pose timeout {values['pose_timeout_s']:g} s; waiting for pose and goal "
+            f"(topics goal, goal_pose; action {self.resolve_topic_name(ACTION_NAME)})"
         )
 
     @property
@@ -219,9 +300,15 @@ class ControllerNode(Node):
         """The core (for tests and tools; the node owns it)."""
         return self._mission
 
+    @property
+    def goal_id(self) -> str:
+        """Id of the goal pursued ("" without one)."""
+        return self._goal_id
+
     def destroy_node(self) -> None:
         if self._pose_thread is not None:
             self._pose_thread.stop()
+        self._action_server.destroy()
         super().destroy_node()
 
     # -- parameters ------------------------------------------------------------------------
@@ -248,6 +335,9 @@ class ControllerNode(Node):
             return SetParametersResult(successful=False, reason=str(error))
         timeout_changed = values["pose_timeout_s"] != self._values["pose_timeout_s"]
         self._values = values
+        self._gate.limits = _gate_limits(values)
+        self._clock_watchdog.timeout_s = values["pose_timeout_s"]
+        self._wall_watchdog_core.timeout_s = values["wall_pose_timeout_s"]
         if params != self._mission.params:
             self._mission.set_params(params)
         if timeout_changed:
@@ -267,36 +357,28 @@ class ControllerNode(Node):
         """One control step for a serialized ``geometry_msgs/PoseStamped``; the rates go out
         before anything else is built."""
         now_s = self._now_s()
-        world = self._values["world_frame"]
         try:
             pose = pose_fields_from_bytes(data)
-            if pose.frame_id != world:
-                raise ValueError(f"pose frame '{pose.frame_id}' is not the world frame '{world}'")
             position, orientation = checked_pose(pose.position, pose.orientation)
             stamp_s = pose.sec + pose.nanosec * 1e-9
-            if not self._stale and self._last_stamp_s is not None and stamp_s <= self._last_stamp_s:
-                raise ValueError(
-                    f"pose stamp out of order: {stamp_s:.9f} s is not after the "
-                    f"last good pose's {self._last_stamp_s:.9f} s"
-                )
-            if now_s > 0.0 and stamp_s - now_s > self._values["max_future_s"]:
-                raise ValueError(
-                    f"pose stamp {stamp_s - now_s:.3f} s in the future of the "
-                    f"node clock (max_future_s {self._values['max_future_s']:g})"
-                )
+            self._gate.admit(pose.frame_id, stamp_s, position, now_s)
         except ValueError as error:
-            self._fault("pose", f"bad pose: {error}")
+            self._fault("pose", f"{_BAD_POSE}{error}")
             return
         if self._stale:
             self._stale = False
             self.get_logger().info("poses are back: leaving FAULT")
-        self._last_stamp_s = stamp_s
         self._last_pose = (position, orientation)
-        self._watch_since_s = now_s
-        self._last_pose_wall_s = time.monotonic()
+        self._clock_watchdog.feed()
+        self._wall_watchdog_core.feed()
         output = self._mission.update(stamp_s, position, orientation)
+        if output.stage == Stage.FAULT:  # the core refused what the gate let through
+            self._fault("pose", f"{_BAD_POSE}{output.fault_reason}")
+            return
         self._publish_rates(output.rates_hz)
         self._publish_state(output, Time(sec=pose.sec, nanosec=pose.nanosec))
+        if self._active is not None:
+            self._action_step(self._active, output, stamp_s, now_s - stamp_s)
 
     @_serialized
     def goal_callback(self, msg: GoalMsg) -> None:
@@ -310,13 +392,8 @@ class ControllerNode(Node):
     def cancel_callback(self, request, response):
         was = self._mission.stage
         had_goal = self._mission.goal is not None
-        self._mission.cancel()
-        self._publish(
-            MissionOutput(
-                rates_hz=np.zeros(3), stage=Stage.IDLE, law="none", mode=self._mission.params.mode
-            ),
-            self._stamp_now(),
-        )
+        self._cancel_mission()
+        self._end_active("abort", "cancelled by the cancel service")
         response.success = True
         response.message = (
             f"cancelled the goal (was {was.name})" if had_goal else "no goal to cancel"
@@ -325,15 +402,57 @@ class ControllerNode(Node):
         return response
 
     @_serialized
+    def action_goal_callback(self, request) -> GoalResponse:
+        """Accept a ``reach_pose`` goal that passes the goal topic's checks; a refused one is
+        a FAULT with the reason (``goal rejected: ...``), like a refused topic goal."""
+        try:
+            self._checked_goal(ACTION_NAME, request, goal_from_msg)
+        except ValueError as error:
+            self._fault("goal", f"{_GOAL_REJECTED}{error}")
+            return GoalResponse.REJECT
+        return GoalResponse.ACCEPT
+
+    @_serialized
+    def action_cancel_callback(self, goal_handle) -> CancelResponse:
+        """Cancel the goal pursued (zero rates, IDLE) or one not started yet; a goal that
+        has already ended cannot be cancelled."""
+        record = self._started.get(uuid_text(goal_handle.goal_id))
+        if record is None:
+            return CancelResponse.ACCEPT  # not started: execute_callback ends it canceled
+        if record.outcome:
+            return CancelResponse.REJECT
+        self._cancel_mission()
+        self._end_active("canceled", "canceled by the action client")
+        return CancelResponse.ACCEPT
+
+    async def execute_callback(self, goal_handle):
+        """Pursue a ``reach_pose`` goal: start it, await its end, report the result.
+
+        A coroutine on the executor: the await yields, so the executor keeps serving the
+        node; the goal's end (HOLD on the pose path, cancel, preemption) completes
+        ``record.done`` under the node lock and triggers ``self._wake``.
+        """
+        with self._lock:
+            record = self._start_action_goal(goal_handle)
+        await record.done
+        with self._lock:
+            self._started.pop(record.goal_id, None)
+            outcome, result = record.outcome, record.result
+        if outcome == "succeed":
+            goal_handle.succeed()
+        elif outcome == "canceled" and goal_handle.is_cancel_requested:
+            goal_handle.canceled()
+        else:
+            goal_handle.abort()
+        return result
+
+    @_serialized
     def watchdog_callback(self) -> None:
         now_s = self._now_s()
         if now_s <= 0.0:
             return  # sim time not started yet
-        if self._watch_since_s is None or now_s < self._watch_since_s:
-            self._watch_since_s = now_s  # first tick, or the clock went back (sim restarted)
-            return
-        silent_s = now_s - self._watch_since_s
-        if silent_s > self._values["pose_timeout_s"]:
+        silent_s = self._clock_watchdog.tick(now_s)
+        if silent_s is not None:
             self._go_stale(
                 f"stale pose: no good pose for {silent_s:.3f} s "
                 f"(pose_timeout_s {self._values['pose_timeout_s']:g})"
@@ -341,12 +460,12 @@ class ControllerNode(Node):
 
     @_serialized
     def wall_watchdog_callback(self) -> None:
-        timeout = self._values["wall_pose_timeout_s"]
-        silent_s = time.monotonic() - self._last_pose_wall_s
-        if timeout > 0.0 and silent_s > timeout:
+        silent_s = self._wall_watchdog_core.tick(time.monotonic())
+        if silent_s is not None:
             self._go_stale(
                 f"stale pose: no good pose for {silent_s:.3f} s of wall time "
-                f"(wall_pose_timeout_s {timeout:g}; is /clock running?)"
+                f"(wall_pose_timeout_s {self._values['wall_pose_timeout_s']:g}; "
+                "is /clock running?)"
             )
 
     # -- helpers ---------------------------------------------------------------------------
@@ -367,34 +486,60 @@ class ControllerNode(Node):
             logger = self._loggers[kind] = self.get_logger().get_child(kind)
         return logger
 
-    def _check_frame(self, what: str, frame_id: str) -> None:
+    def _checked_goal(self, source: str, msg, to_goal) -> Goal:
+        """``msg`` as a core goal, or ``ValueError`` with the reason: frame, conversion
+        (finite, norms, non-zero approach), workspace box."""
         world = self._values["world_frame"]
-        if frame_id != world:
-            raise ValueError(f"{what} frame '{frame_id}' is not the world frame '{world}'")
+        if msg.header.frame_id != world:
+            raise ValueError(
+                f"{source} frame '{msg.header.frame_id}' is not the world frame '{world}'"
+            )
+        goal = to_goal(msg)
+        limits = self._gate.limits
+        if not limits.in_workspace(goal.position_m):
+            raise ValueError(
+                f"position {goal.position_m.tolist()} m is outside the workspace "
+                f"{limits.workspace_text()}"
+            )
+        return goal
 
     def _receive_goal(self, source: str, msg, to_goal) -> None:
-        """Check ``msg``'s frame, convert it with ``to_goal``, then :meth:`_accept_goal`."""
+        """A topic goal: check it, then pursue it under a new id."""
         try:
-            self._check_frame(source, msg.header.frame_id)
-            goal = to_goal(msg)
+            goal = self._checked_goal(source, msg, to_goal)
         except ValueError as error:
             self._fault("goal", f"{_GOAL_REJECTED}{error}")
             return
-        self._accept_goal(goal, source)
+        self._accept_goal(goal, source, str(uuid.uuid4()))
 
-    def _accept_goal(self, goal: Goal, source: str) -> None:
-        low, high = self._values["workspace_min_m"], self._values["workspace_max_m"]
-        position = goal.position_m
-        if not all(a <= p <= b for a, p, b in zip(low, position, high)):
-            self._fault(
-                "goal",
-                f"{_GOAL_REJECTED}position {position.tolist()} m is outside "
-                f"the workspace {list(low)} .. {list(high)} m",
-            )
-            return
+    def _start_action_goal(self, goal_handle) -> _ActionGoal:
+        """Start an accepted ``reach_pose`` goal (or end it at once if it cannot start)."""
+        record = _ActionGoal(goal_handle, None, self._now_s())
+        self._started[record.goal_id] = record
+        if goal_handle.is_cancel_requested:
+            self._end(record, "canceled", "canceled before it started")
+            return record
+        try:
+            record.goal = self._checked_goal(ACTION_NAME, goal_handle.request, goal_from_msg)
+        except ValueError as error:  # parameters changed since it was accepted
+            self._end(record, "abort", f"{_GOAL_REJECTED}{error}")
+            return record
+        self._accept_goal(record.goal, ACTION_NAME, record.goal_id, record)
+        return record
+
+    def _accept_goal(
+        self, goal: Goal, source: str, goal_id: str, record: _ActionGoal | None = None
+    ) -> None:
+        """Pursue ``goal`` from ALIGN under ``goal_id``; a ``reach_pose`` goal pursued until
+        now ends aborted (preempted)."""
+        self._end_active("abort", f"preempted by goal {goal_id} from {source}")
         self._mission.set_goal(goal)
+        self._goal_id = goal_id
+        self._active = record
+        position = goal.position_m
         self.get_logger().info(
-            f"new goal from {source}: position {np.round(position * 1e3, 6).tolist()} mm, "
+            f"new goal {goal_id} from {source}: position "
+            f"{np.round(position * 1e3, 6).tolist()} mm, "
             f"approach {np.round(goal.approach, 6).tolist()}"
         )
         distance, heading = 0.0, 0.0
@@ -404,24 +549,90 @@ class ControllerNode(Node):
             if distance > 0.0:
                 heading = heading_error_rad(quat_to_matrix(self._last_pose[1]), delta)
         # Zero rates until the next pose drives the new mission; the state says it started.
+        output = MissionOutput(
+            rates_hz=np.zeros(3),
+            stage=self._mission.stage,
+            law="none",
+            mode=self._mission.params.mode,
+            heading_error_rad=heading,
+            distance_m=distance,
+        )
+        self._publish(output, self._stamp_now())
+        if record is not None:
+            self._send_feedback(record, output, 0.0)
+
+    def _cancel_mission(self) -> None:
+        self._mission.cancel()
+        self._goal_id = ""
         self._publish(
             MissionOutput(
-                rates_hz=np.zeros(3),
-                stage=self._mission.stage,
-                law="none",
-                mode=self._mission.params.mode,
-                heading_error_rad=heading,
-                distance_m=distance,
+                rates_hz=np.zeros(3), stage=Stage.IDLE, law="none", mode=self._mission.params.mode
             ),
             self._stamp_now(),
         )
+
+    def _action_step(self, record: _ActionGoal, output: MissionOutput, stamp_s, latency_s):
+        record.add_step(stamp_s, output.rates_hz)
+        self._send_feedback(record, output, latency_s)
+        if output.stage == Stage.HOLD:
+            self._end_active(
+                "succeed",
+                f"HOLD: distance {output.distance_m * 1e6:.3f} um, approach error "
+                f"{math.degrees(output.heading_error_rad):.4f} deg",
+            )
+
+    def _send_feedback(self, record: _ActionGoal, output: MissionOutput, latency_s: float):
+        """Feedback on every stage change, otherwise at most every ``_FEEDBACK_PERIOD_S``."""
+        wall_s = time.monotonic()
+        stage = int(output.stage)
+        if stage == record.feedback_stage and wall_s - record.feedback_wall_s < _FEEDBACK_PERIOD_S:
+            return
+        record.feedback_stage, record.feedback_wall_s = stage, wall_s
+        record.handle.publish_feedback(
+            ReachPose.Feedback(
+                stage=stage,
+                stage_name=Stage(stage).name,
+                distance_m=float(output.distance_m),
+                heading_error_rad=float(output.heading_error_rad),
+                latency_s=float(latency_s),
+                fault_reason=str(output.fault_reason),
+            )
+        )
+
+    def _end_active(self, outcome: str, reason: str) -> None:
+        """End the ``reach_pose`` goal pursued (if any) with ``outcome`` and ``reason``."""
+        record, self._active = self._active, None
+        if record is not None:
+            self._end(record, outcome, reason)
+
+    def _end(self, record: _ActionGoal, outcome: str, reason: str) -> None:
+        record.outcome = outcome
+        result = record.result
+        result.reason = reason
+        result.final_stage = int(self._mission.stage)
+        result.elapsed_s = max(0.0, self._now_s() - record.accepted_s)
+        result.effort_rev = record.effort_rev
+        if record.goal is not None and self._last_pose is not None:
+            position, orientation = self._last_pose
+            result.final_position_error_m = float(
+                np.linalg.norm(record.goal.position_m - np.array(position))
+            )
+            result.final_approach_error_rad = float(
+                heading_error_rad(quat_to_matrix(orientation), record.goal.approach)
+            )
+        self.get_logger().info(f"reach_pose goal {record.goal_id} ends ({outcome}): {reason}")
+        record.done.set_result(outcome)
+        self._wake.trigger()
 
     def _fault(self, kind: str, reason: str) -> None:
         if kind == "stale":  # repeats while stale: once every few seconds is enough
             self._child_logger(kind).warn(f"{reason}: FAULT, rates zero", throttle_duration_sec=5.0)
         else:
             self._warn(kind, f"{reason}: FAULT, rates zero")
-        self._publish(self._mission.fault(reason), self._stamp_now())
+        output = self._mission.fault(reason)
+        self._publish(output, self._stamp_now())
+        if self._active is not None:
+            self._send_feedback(self._active, output, 0.0)
 
     def _go_stale(self, reason: str) -> None:
         if not self._stale:
@@ -432,7 +643,7 @@ class ControllerNode(Node):
             self._mission = Mission(self._mission.params)
             if goal is not None:
                 self._mission.set_goal(goal)
-            self._last_stamp_s = None
+            self._gate.restart()
         self._fault("stale", reason)
 
     def _publish(self, output: MissionOutput, stamp) -> None:
@@ -446,7 +657,9 @@ class ControllerNode(Node):
             self._rates_pub.publish(self._rates_bytes.pack(rates_hz))
 
     def _publish_state(self, output: MissionOutput, stamp) -> None:
-        self._state_pub.publish(state_to_msg(output, stamp, self._values["world_frame"]))
+        msg = state_to_msg(output, stamp, self._values["world_frame"])
+        msg.goal_id = self._goal_id
+        self._state_pub.publish(msg)
         previous, self._published_stage = self._published_stage, output.stage
         if output.stage != previous:
             detail = f": {output.fault_reason}" if output.fault_reason else ""

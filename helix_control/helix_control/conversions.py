@@ -9,27 +9,29 @@ from __future__ import annotations
 
 import math
 
-import numpy as np
 from builtin_interfaces.msg import Time
 
 from helix_control.mission import Goal, MissionOutput, Stage
 from helix_core.rotations import quat_to_matrix
 from helix_msgs.msg import ControllerState
 from helix_msgs.msg import Goal as GoalMsg
-from helix_ros.messages import finite_values, pose_from_msg, s_to_stamp
+from helix_ros.messages import finite_norm, finite_values, pose_from_msg, s_to_stamp
 
 
-def goal_from_msg(msg: GoalMsg) -> Goal:
-    """The core :class:`~helix_control.mission.Goal` of a ``helix_msgs/Goal``.
+def goal_from_msg(msg) -> Goal:
+    """The core :class:`~helix_control.mission.Goal` of a ``helix_msgs/Goal`` (or of a
+    ``helix_msgs/action/ReachPose`` goal: the same fields).
 
     Raises ``ValueError`` (reason in the message) for a non-finite position, a non-finite or
-    zero approach vector, or negative / non-finite tolerances. The frame is not checked here
-    (the controller compares ``msg.header.frame_id`` with its ``world_frame``).
+    zero approach vector, a position or approach whose norm is not finite (1e300 overflows),
+    or negative / non-finite tolerances. The frame is not checked here (the controller
+    compares ``msg.header.frame_id`` with its ``world_frame``).
     """
     p, a = msg.position, msg.approach
     position = finite_values("goal position", (p.x, p.y, p.z))
     approach = finite_values("goal approach", (a.x, a.y, a.z))
-    if float(np.linalg.norm(approach)) < 1e-12:
+    finite_norm("goal position", position)
+    if finite_norm("goal approach", approach) < 1e-12:
         raise ValueError("goal approach vector is zero")
     for name in ("position_tolerance_m", "angle_tolerance_rad"):
         value = getattr(msg, name)

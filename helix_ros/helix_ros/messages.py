@@ -35,11 +35,24 @@ def finite_values(name: str, values) -> np.ndarray:
     return array
 
 
+def finite_norm(name: str, values) -> float:
+    """The Euclidean norm of finite ``values``, computed plainly (as the cores normalise).
+
+    Raises ``ValueError`` when it is not finite: components such as 1e300 are finite, but
+    their norm overflows to inf, and normalising by it would give a zero vector.
+    """
+    norm = math.sqrt(sum(float(v) * float(v) for v in values))
+    if not math.isfinite(norm):
+        raise ValueError(f"{name} norm is not finite (it overflows): {[float(v) for v in values]}")
+    return norm
+
+
 def checked_pose(position, orientation) -> tuple[tuple[float, ...], tuple[float, ...]]:
     """``(position_m, orientation_xyzw)`` as float tuples, the quaternion normalised.
 
     Plain floats and ``math`` (no arrays): this runs on every pose of the controller.
-    Raises ``ValueError`` for non-finite numbers or a quaternion of (near) zero norm.
+    Raises ``ValueError`` for non-finite numbers, a position or quaternion whose norm is not
+    finite (overflows), or a quaternion of (near) zero norm.
     """
     position = tuple(float(v) for v in position)
     orientation = tuple(float(v) for v in orientation)
@@ -47,7 +60,8 @@ def checked_pose(position, orientation) -> tuple[tuple[float, ...], tuple[float,
         raise ValueError(f"position is not finite: {list(position)}")
     if not all(map(math.isfinite, orientation)):
         raise ValueError(f"orientation is not finite: {list(orientation)}")
-    norm = math.sqrt(sum(v * v for v in orientation))
+    finite_norm("position", position)
+    norm = finite_norm("orientation quaternion", orientation)
     if norm < 1e-9:
         raise ValueError("orientation quaternion has zero norm")
     return position, tuple(v / norm for v in orientation)

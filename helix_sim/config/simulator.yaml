@@ -25,6 +25,8 @@
     initial_position_m: [0.0, 0.0, 0.0]
     # start orientation, world-from-body quaternion x, y, z, w
     initial_orientation_xyzw: [0.0, 0.0, 0.0, 1.0]
+    # reset and initial positions must lie within +-this on every axis, world frame [m]
+    reset_position_limit_m: 0.1
     # forward speed per unit rate sum (eq 21) [mm/s/Hz]
     c1: 0.0213
     # roll rate per unit rate sum (eq 22) [rad/s/Hz]
