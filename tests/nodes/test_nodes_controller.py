@@ -15,120 +15,24 @@ rclpy = pytest.importorskip("rclpy")
 from geometry_msgs.msg import PoseStamped  # noqa: E402
 from rclpy.parameter import Parameter  # noqa: E402
 from rosgraph_msgs.msg import Clock  # noqa: E402
-from std_msgs.msg import Float64MultiArray  # noqa: E402
 from std_srvs.srv import Trigger  # noqa: E402
 
 from helix_control.conversions import goal_to_msg  # noqa: E402
 from helix_control.geometry import heading_error_rad  # noqa: E402
 from helix_control.mission import Goal, Stage  # noqa: E402
-from helix_msgs.msg import ControllerState  # noqa: E402
 from helix_msgs.msg import Goal as GoalMsg  # noqa: E402
 from helix_ros.messages import pose_to_msg, rates_from_msg, s_to_stamp  # noqa: E402
-from helix_ros.qos import CLOCK_QOS, GOAL_POSE_QOS, GOAL_QOS, POSE_QOS, RATES_QOS, STATE_QOS  # noqa: E402
+from helix_ros.qos import CLOCK_QOS, GOAL_QOS  # noqa: E402
 from helix_sim.params import SimConfig  # noqa: E402
 from helix_sim.plant import Plant  # noqa: E402
+from support.controller_rig import FIG6_GOAL, IDENTITY, Rig, make_controller, rig_for  # noqa: E402
 from support.probe import Probe, spinning  # noqa: E402
-from support.ros import spin_until  # noqa: E402
-
-IDENTITY = (0.0, 0.0, 0.0, 1.0)
-FIG6_GOAL = Goal((-0.010, -0.015, 0.020), (4 / 9, 7 / 9, -4 / 9))
-
-
-def _controller(context, **overrides):
-    from helix_control.controller_node import ControllerNode
-
-    return ControllerNode(
-        context=context,
-        parameter_overrides=[Parameter(name, value=value) for name, value in overrides.items()],
-    )
-
-
-class Rig:
-    """A controller and a probe that feeds it poses and goals and records what it says."""
-
-    def __init__(self, executor, probe, controller):
-        self.executor, self.probe, self.controller = executor, probe, controller
-        self.states = probe.listen(ControllerState, "controller_state", STATE_QOS)
-        self.rates = probe.listen(Float64MultiArray, "flagella_rates", RATES_QOS)
-        self.pose_pub = probe.publisher(PoseStamped, "pose", POSE_QOS)
-        self.goal_pub = probe.publisher(GoalMsg, "goal", GOAL_QOS)
-        self.goal_pose_pub = probe.publisher(PoseStamped, "goal_pose", GOAL_POSE_QOS)
-        self.t_s = 1.0
-        self.position = np.zeros(3)
-        self.orientation = np.array(IDENTITY)
-        assert spin_until(
-            executor,
-            lambda: (
-                self.pose_pub.get_subscription_count() > 0
-                and self.goal_pub.get_subscription_count() > 0
-                and self.goal_pose_pub.get_subscription_count() > 0
-                and probe.count_publishers("/helix/controller_state") > 0
-                and probe.count_publishers("/helix/flagella_rates") > 0
-            ),
-            10.0,
-        )
-
-    def spin_until(self, predicate, timeout_s=5.0) -> bool:
-        return spin_until(self.executor, predicate, timeout_s)
-
-    def pose_msg(self, position=None, orientation=None, stamp_s=None, frame="world"):
-        msg = PoseStamped()
-        msg.header.frame_id = frame
-        if stamp_s is None:
-            self.t_s += 0.01
-            stamp_s = self.t_s
-        msg.header.stamp = s_to_stamp(stamp_s)
-        msg.pose = pose_to_msg(
-            self.position if position is None else position,
-            self.orientation if orientation is None else orientation,
-        )
-        return msg
-
-    def send(self, publisher, msg):
-        """Publish and spin until the controller has answered this message with a state (and
-        its rates); return that state."""
-        states, rates = len(self.states), len(self.rates)
-        if isinstance(msg, PoseStamped) and publisher is self.pose_pub:
-
-            def answers(state):
-                if state.stage != Stage.FAULT:
-                    return state.header.stamp == msg.header.stamp
-                return state.fault_reason.startswith("bad pose")
-        else:
-
-            def answers(state):
-                return (state.stage == Stage.ALIGN and state.law == "none") or (
-                    state.stage == Stage.FAULT and state.fault_reason.startswith("goal rejected")
-                )
-
-        publisher.publish(msg)
-        found = []
-
-        def answered():
-            found[:] = [state for state in self.states[states:] if answers(state)]
-            # rates and state go out in pairs: equal counts mean rates[-1] is states[-1]'s
-            return bool(found) and len(self.rates) - rates >= len(self.states) - states
-
-        assert self.spin_until(answered), "no answer on controller_state / flagella_rates"
-        return found[-1]
-
-    def pose(self, **kwargs):
-        return self.send(self.pose_pub, self.pose_msg(**kwargs))
-
-    def goal(self, goal=FIG6_GOAL, frame="world"):
-        return self.send(self.goal_pub, goal_to_msg(goal, frame))
-
-    def goal_raw(self, msg):
-        return self.send(self.goal_pub, msg)
 
 
 @pytest.fixture
 def rig(ros_context):
-    # Watchdogs out of the way: these tests pause between poses while discovery runs.
-    controller = _controller(ros_context, pose_timeout_s=30.0, wall_pose_timeout_s=0.0)
-    probe = Probe(ros_context)
-    with spinning(ros_context, controller, probe) as executor:
-        yield Rig(executor, probe, controller)
+    with rig_for(ros_context) as rig:
+        yield rig
 
 
 @pytest.mark.parametrize(
@@ -164,7 +68,7 @@ def test_a_late_started_controller_receives_the_latched_goal(ros_context):
     probe = Probe(ros_context)
     goal_pub = probe.publisher(GoalMsg, "goal", GOAL_QOS)
     goal_pub.publish(goal_to_msg(FIG6_GOAL, "world"))
-    controller = _controller(ros_context, pose_timeout_s=30.0, wall_pose_timeout_s=0.0)
+    controller = make_controller(ros_context, pose_timeout_s=30.0, wall_pose_timeout_s=0.0)
     with spinning(ros_context, controller, probe) as executor:
         rig = Rig(executor, probe, controller)
         assert rig.spin_until(lambda: controller.mission.goal is not None)
@@ -207,6 +111,13 @@ BAD_POSES = {
     "same-stamp": ("same", "out of order"),
     "older-stamp": ("older", "out of order"),
     "future-stamp": ("future", "in the future"),
+    "far-outside-workspace": (dict(position=(1e10, 0.0, 0.0)), "outside the workspace"),
+    "just-outside-margin": (dict(position=(0.0, 0.0, -0.0601)), "outside the workspace"),
+    "position-norm-overflows": (dict(position=(1e300, 1e300, 0.0)), "position norm is not finite"),
+    "quaternion-norm-overflows": (
+        dict(orientation=(1e300, 0.0, 0.0, 0.0)),
+        "orientation quaternion norm is not finite",
+    ),
 }
 
 
@@ -248,6 +159,15 @@ BAD_GOALS = {
     "outside-workspace": (_bad_goal(**{"position.x": 0.5}), "outside the workspace"),
     "negative-tolerance": (_bad_goal(position_tolerance_m=-1.0), "position_tolerance_m"),
     "nan-tolerance": (_bad_goal(angle_tolerance_rad=math.nan), "angle_tolerance_rad"),
+    "approach-norm-overflows": (
+        _bad_goal(**{"approach.x": 1e300, "approach.y": 0.0, "approach.z": 0.0}),
+        "goal approach norm is not finite",
+    ),
+    "position-norm-overflows": (
+        _bad_goal(**{"position.x": 1e300, "position.y": 1e300}),
+        "goal position norm is not finite",
+    ),
+    "far-outside-workspace": (_bad_goal(**{"position.y": 1e10}), "outside the workspace"),
 }
 
 
@@ -294,7 +214,7 @@ def test_cancel_service_goes_idle_with_zero_rates(rig):
 
 
 def test_watchdog_faults_on_stale_pose_and_recovers(ros_context):
-    controller = _controller(ros_context, pose_timeout_s=0.2)
+    controller = make_controller(ros_context, pose_timeout_s=0.2)
     probe = Probe(ros_context)
     with spinning(ros_context, controller, probe) as executor:
         rig = Rig(executor, probe, controller)
@@ -310,7 +230,7 @@ def test_watchdog_faults_on_stale_pose_and_recovers(ros_context):
 
 
 def test_sim_time_watchdog_and_wall_clock_fallback(ros_context):
-    controller = _controller(
+    controller = make_controller(
         ros_context, use_sim_time=True, pose_timeout_s=0.2, wall_pose_timeout_s=0.5
     )
     probe = Probe(ros_context)
@@ -361,7 +281,7 @@ def test_sim_time_watchdog_and_wall_clock_fallback(ros_context):
     ],
 )
 def test_invalid_parameters_are_refused_with_a_reason(ros_context, name, value, reason):
-    controller = _controller(ros_context)
+    controller = make_controller(ros_context)
     try:
         before = controller.get_parameter(name).value
         [result] = controller.set_parameters([Parameter(name, value=value)])
@@ -373,7 +293,7 @@ def test_invalid_parameters_are_refused_with_a_reason(ros_context, name, value, 
 
 
 def test_valid_parameter_changes_reach_the_mission(ros_context):
-    controller = _controller(ros_context)
+    controller = make_controller(ros_context)
     try:
         results = controller.set_parameters(
             [
