@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import os
+import signal
 import time
 from collections.abc import Callable
 
@@ -40,6 +41,38 @@ def _shut_down_within(context, timeout_s: float) -> bool:
     return True
 
 
+class StopSignals:
+    """Python handlers for SIGINT and SIGTERM, installed before ``rclpy.init``.
+
+    rclpy's own handlers (installed by ``rclpy.init``) shut the context down on the first
+    signal and then call the handler that was there before them: this one, which only counts
+    (no ``KeyboardInterrupt`` in the middle of a callback). Once the node stops,
+    :meth:`ignore` makes further signals harmless: a second signal during shutdown (``ros2
+    launch`` forwards Ctrl-C to a process group that already got it) would otherwise be a
+    ``KeyboardInterrupt`` traceback, or, once the interpreter's finalisation has put the
+    default actions back, kill the process (exit -2 / -15) while the node is still closing
+    (the bridge's recording, for one). Python keeps an ignored signal ignored through
+    finalisation.
+    """
+
+    SIGNALS = (signal.SIGINT, signal.SIGTERM)
+
+    def __init__(self) -> None:
+        self.count = 0
+
+    def install(self) -> None:
+        for signum in self.SIGNALS:
+            signal.signal(signum, self._handle)
+
+    def ignore(self) -> None:
+        """From now on SIGINT and SIGTERM are ignored (the process is stopping anyway)."""
+        for signum in self.SIGNALS:
+            signal.signal(signum, signal.SIG_IGN)
+
+    def _handle(self, signum, frame) -> None:
+        self.count += 1
+
+
 def run_node(make_node: Callable[[], Node], name: str, args=None) -> int:
     """``rclpy.init``, build the node, spin it until Ctrl-C or shutdown, destroy it, shut down.
 
@@ -50,6 +83,9 @@ def run_node(make_node: Callable[[], Node], name: str, args=None) -> int:
     while rclpy converts a message to Python comes out of pybind11 as ``RuntimeError``
     ("Unable to convert call argument") instead of ``KeyboardInterrupt``; when rclpy's signal
     handling has shut the context down by then (within 1 s), that is a normal stop too.
+    Signals: :class:`StopSignals`; any number of SIGINT / SIGTERM from the moment this
+    function starts give exit status 0 and no traceback (a signal before the node is built
+    stops it before it spins; further ones during shutdown are ignored).
 
     Returns
     -------
@@ -57,6 +93,8 @@ def run_node(make_node: Callable[[], Node], name: str, args=None) -> int:
         The process exit status: 0, or 2 for invalid parameters.
     """
     use_low_latency_environment()
+    stop = StopSignals()
+    stop.install()
     rclpy.init(args=args)
     try:
         node = make_node()
@@ -64,14 +102,24 @@ def run_node(make_node: Callable[[], Node], name: str, args=None) -> int:
         rclpy.logging.get_logger(name).fatal(f"invalid parameters: {error}")
         rclpy.try_shutdown()
         return 2
+    except Exception:
+        if not stop.count:
+            raise
+        stop.ignore()
+        rclpy.try_shutdown()  # a signal shut the context down while the node was built
+        stop.ignore()
+        return 0
     try:
-        rclpy.spin(node)
+        if not stop.count:
+            rclpy.spin(node)
     except (KeyboardInterrupt, ExternalShutdownException):
         pass
     except RuntimeError:
         if not _shut_down_within(node.context, _SIGNAL_SHUTDOWN_WAIT_S):
             raise
     finally:
+        stop.ignore()
         node.destroy_node()
         rclpy.try_shutdown()
+        stop.ignore()  # rclpy's shutdown put back the handler from before its init
     return 0
