@@ -27,7 +27,10 @@ web_port, grpc_port : int
     ``serve``: HTTP port of the web viewer, gRPC port of the data server (``spawn``: the
     viewer's port).
 serve_bind_ip : str
-    ``serve``: address the gRPC server binds (default ``127.0.0.1``: this machine only).
+    ``serve``: the address the gRPC server and the web viewer listen on; ``spawn``: the
+    spawned viewer's gRPC server. Default ``127.0.0.1``: this machine only; ``0.0.0.0``
+    opens them to every interface. The start-up log line gives the addresses actually
+    listening (read from ``/proc/net/tcp``).
 memory_limit : str
     ``serve``/``spawn``: data the server buffers for late viewers (oldest dropped first).
 trail_max_points, trail_min_step_m : int, float
@@ -69,6 +72,7 @@ from helix_rerun.rerun_scene import (
     attach_sinks,
     new_recording,
 )
+from helix_rerun.web_viewer import WebViewerServer, listening_addresses
 from helix_ros.messages import pose_from_msg, rates_from_msg
 from helix_ros.node_main import run_node
 from helix_ros.qos import GOAL_QOS, POSE_QOS, RATES_QOS, STATE_QOS
@@ -137,7 +141,12 @@ class RerunBridge(Node):
         self.declare_parameter(
             "serve_bind_ip",
             "127.0.0.1",
-            ParameterDescriptor(description="serve: gRPC bind address", **read_only),
+            ParameterDescriptor(
+                description="serve: address of the gRPC server and the web viewer; spawn: of "
+                "the viewer's gRPC server (127.0.0.1 = this machine only, 0.0.0.0 = every "
+                "interface)",
+                **read_only,
+            ),
         )
         self.declare_parameter(
             "memory_limit",
@@ -199,13 +208,22 @@ class RerunBridge(Node):
         self.sink_info = attach_sinks(
             self._recording,
             sink,
-            path,
-            get("connect_url"),
-            get("web_port"),
-            get("grpc_port"),
-            get("serve_bind_ip"),
-            get("memory_limit"),
+            recording_path=path,
+            connect_url=get("connect_url"),
+            grpc_port=get("grpc_port"),
+            bind_ip=get("serve_bind_ip"),
+            memory_limit=get("memory_limit"),
         )
+        self._web_viewer = None
+        listening = []
+        if sink in ("serve", "spawn"):
+            listening = [f"{ip}:{get('grpc_port')}" for ip in listening_addresses(get("grpc_port"))]
+        if sink == "serve":
+            self._web_viewer = WebViewerServer(
+                self.sink_info["grpc"], get("web_port"), get("serve_bind_ip")
+            )
+            self.sink_info["web"] = self._web_viewer.url
+            listening += self._web_viewer.bound
         self.scene = RerunScene(self._recording, config)
         self.scene.log_static()
         self._closed = False
@@ -231,7 +249,10 @@ class RerunBridge(Node):
             ControllerState, "controller_state", self.state_callback, recorder_qos(STATE_QOS)
         )
         where = ", ".join(f"{k} {v}" for k, v in self.sink_info.items()) or "nowhere"
-        self.get_logger().info(f"rerun bridge: sink {sink} ({where}); ros_time is a {time_kind}")
+        bound = f"; listening on {', '.join(listening)}" if listening else ""
+        self.get_logger().info(
+            f"rerun bridge: sink {sink} ({where}){bound}; ros_time is a {time_kind}"
+        )
 
     def parameters_callback(self, parameters):
         # Every bridge parameter is read-only (the sink is fixed at start); rclpy rejects
@@ -347,6 +368,8 @@ class RerunBridge(Node):
             self._recording.flush(timeout_sec=timeout_s)
         finally:
             self._recording.disconnect()
+            if self._web_viewer is not None:
+                self._web_viewer.stop()
 
     def destroy_node(self) -> None:
         """Close the sinks first, so the recording is complete however the node stops."""

@@ -521,7 +521,6 @@ def attach_sinks(
     sink: str,
     recording_path: str = "",
     connect_url: str = "",
-    web_port: int = 9090,
     grpc_port: int = 9876,
     bind_ip: str = "127.0.0.1",
     memory_limit: str = "1GiB",
@@ -533,12 +532,16 @@ def attach_sinks(
     sink : str
         ``save`` (an ``.rrd`` file only), ``spawn`` (start a native viewer and stream to it),
         ``connect`` (stream to a running viewer at ``connect_url``), ``serve`` (host a gRPC
-        server on ``bind_ip:grpc_port`` and the web viewer on ``web_port``).
+        server on ``bind_ip:grpc_port``; the web viewer for it is
+        :class:`helix_rerun.web_viewer.WebViewerServer`, started by the caller).
     recording_path : str
         The ``.rrd`` file. Required for ``save``; for the other sinks, if given, the file is
         written as well (tee).
     connect_url : str
         ``connect``: the viewer's URL (empty: ``rerun+http://127.0.0.1:9876/proxy``).
+    bind_ip : str
+        ``serve`` and ``spawn``: the address the gRPC server listens on (default
+        ``127.0.0.1``: this machine only; ``0.0.0.0``: every interface).
     memory_limit : str
         ``serve``: what the gRPC server buffers for late viewers; ``spawn``: the viewer's
         server buffer. The oldest data goes first; static data is kept.
@@ -546,8 +549,7 @@ def attach_sinks(
     Returns
     -------
     dict
-        What was attached: ``file`` (path), ``grpc`` (URL to give ``rerun``), ``web``
-        (the web viewer's URL, with the recording's URL in ``?url=``).
+        What was attached: ``file`` (path), ``grpc`` (URL to give ``rerun``).
     """
     rr = _rerun()
     if sink not in SINKS:
@@ -560,12 +562,16 @@ def attach_sinks(
         sinks.append(rr.FileSink(str(recording_path)))
         info["file"] = str(recording_path)
     if sink == "spawn":
-        rr.spawn(
+        import rerun_bindings  # rr.spawn has no bind address; the binding takes extra args
+
+        rerun_bindings.spawn(
             port=grpc_port,
-            connect=False,
+            memory_limit="75%",
             server_memory_limit=memory_limit,
             hide_welcome_screen=True,
-            recording=recording,
+            executable_name="rerun",
+            extra_args=["--bind", bind_ip],
+            extra_env=[("RERUN_APP_ONLY", "true")],
         )
         url = f"rerun+http://127.0.0.1:{grpc_port}/proxy"
         sinks.append(rr.GrpcSink(url))
@@ -582,7 +588,4 @@ def attach_sinks(
         url = f"rerun+http://{host}:{grpc_port}/proxy"
         info["grpc"] = url
     recording.set_sinks(*sinks, default_blueprint=blueprint())
-    if sink == "serve":
-        rr.serve_web_viewer(web_port=web_port, open_browser=False, connect_to=info["grpc"])
-        info["web"] = f"http://127.0.0.1:{web_port}/?url={info['grpc']}"
     return info

@@ -11,7 +11,6 @@ import os
 import signal
 import socket
 import subprocess
-import sys
 import threading
 import time
 import urllib.request
@@ -22,6 +21,7 @@ import pytest
 from numpy.testing import assert_allclose
 from rrd_contents import read_recording
 
+from helix_rerun.web_viewer import listening_addresses, rerun_executable
 from support.ros import spin_until
 
 pytestmark = pytest.mark.ros
@@ -30,17 +30,7 @@ ROOT = Path(__file__).resolve().parents[2]
 INSTALLED_BRIDGE = ROOT / "ros2_ws/install/helix_rerun/lib/helix_rerun/rerun_bridge"
 
 
-def _rerun_cli() -> Path:
-    """The Rerun CLI binary itself (the venv's ``bin/rerun`` is a shim that forks it)."""
-    try:
-        import rerun_cli
-    except ImportError:
-        return Path(sys.executable).with_name("rerun")
-    binary = Path(rerun_cli.__file__).parent / "rerun"
-    return binary if binary.exists() else Path(sys.executable).with_name("rerun")
-
-
-RERUN_CLI = _rerun_cli()
+RERUN_CLI = Path(rerun_executable())
 POSES = 12
 
 
@@ -308,6 +298,9 @@ def test_serve_sink_hosts_the_web_viewer_and_the_data(ros_context, tmp_path):
     try:
         assert bridge.sink_info["grpc"] == url and bridge.sink_info["file"] == str(copy)
         assert bridge.sink_info["web"].startswith(f"http://127.0.0.1:{web_port}/?url=")
+        # localhost only by default: both servers, read from the kernel's socket table
+        assert listening_addresses(web_port) == ["127.0.0.1"]
+        assert listening_addresses(grpc_port) == ["127.0.0.1"]
         with urllib.request.urlopen(f"http://127.0.0.1:{web_port}/", timeout=10) as page:
             assert b"web viewer" in page.read().lower()
         stamps, positions = _publish_poses(ros_context, bridge)
@@ -340,11 +333,12 @@ def test_spawn_sink_starts_a_viewer_and_streams_to_it(ros_context, tmp_path, mon
     # No screen here: a stand-in `rerun` first on PATH runs the real one as a saving
     # receiver (``--save``) with the arguments spawn() passes, and records its pid.
     received, pid_file = tmp_path / "spawned.rrd", tmp_path / "viewer.pid"
+    args_file = tmp_path / "viewer.args"
     fake = tmp_path / "bin" / "rerun"
     fake.parent.mkdir()
     fake.write_text(
-        f"#!/bin/sh\necho $$ > '{pid_file}'\n"
-        f"exec '{RERUN_CLI}' --bind 127.0.0.1 --save '{received}' \"$@\"\n"
+        f"#!/bin/sh\necho $$ > '{pid_file}'\necho \"$@\" > '{args_file}'\n"
+        f"exec '{RERUN_CLI}' --save '{received}' \"$@\"\n"
     )
     fake.chmod(0o755)
     monkeypatch.setenv("PATH", f"{fake.parent}{os.pathsep}{os.environ['PATH']}")
@@ -356,6 +350,8 @@ def test_spawn_sink_starts_a_viewer_and_streams_to_it(ros_context, tmp_path, mon
         )
         assert pid_file.exists(), "spawn() did not start the viewer"
         assert bridge.sink_info == {"grpc": f"rerun+http://127.0.0.1:{port}/proxy"}
+        assert "--bind 127.0.0.1" in args_file.read_text()  # localhost only by default
+        assert listening_addresses(port) == ["127.0.0.1"]
         stamps, positions = _publish_poses(ros_context, bridge)
         bridge.close()
         # the viewer is detached (spawn's default): not our child, found by its pid file
