@@ -111,7 +111,7 @@ def build_parser() -> argparse.ArgumentParser:
     parser.add_argument(
         "--wait",
         action="store_true",
-        help="follow the goal (by id) until HOLD (0), FAULT / rejected / aborted (1) or timeout (3)",
+        help="follow the goal (by id): HOLD (0), FAULT / rejected / aborted (1), timeout (3)",
     )
     parser.add_argument(
         "--timeout",

@@ -67,4 +67,3 @@ def test_rejected_goal_prints_the_reason_then_a_good_goal_is_accepted(ros_env):
         good = Child(_goal(*FIG6), env=ros_env)
         assert good.wait(60.0) == 0, good.output()
         assert "accepted as" in good.output()
-
