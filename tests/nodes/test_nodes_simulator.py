@@ -281,3 +281,57 @@ def test_invalid_parameter_file_stops_start_up_with_the_reason(ros_context, tmp_
     bad.write_text("/**:\n  ros__parameters:\n    thrust_efficiency: [1.0, 1.0]\n")
     with pytest.raises(ValueError, match="thrust_efficiency must be 3 numbers"):
         SimulatorNode(context=ros_context, cli_args=["--ros-args", "--params-file", str(bad)])
+
+
+@pytest.mark.parametrize(
+    "position, orientation, reason",
+    [
+        ((1e300, 0.0, 0.0), (0.0, 0.0, 0.0, 1.0), "position [1e+300, 0.0, 0.0] m is not within"),
+        ((0.0, 0.5, 0.0), (0.0, 0.0, 0.0, 1.0), "reset_position_limit_m"),
+        ((0.0, 0.0, 0.0), (1e300, 0.0, 0.0, 0.0), "orientation must have a finite, non-zero norm"),
+        ((0.0, 0.0, 0.0), (0.0, 0.0, 0.0, 0.0), "orientation must have a finite, non-zero norm"),
+        ((math.nan, 0.0, 0.0), (0.0, 0.0, 0.0, 1.0), "is not within"),
+    ],
+    ids=["position-1e300", "outside-limit", "quaternion-1e300", "zero-quaternion", "nan"],
+)
+def test_a_refused_reset_changes_nothing_then_a_good_one_works(
+    ros_context, position, orientation, reason
+):
+    from helix_msgs.srv import ResetPose
+    from helix_ros.messages import pose_to_msg
+
+    sim = _simulator(ros_context, rates_timeout_s=0.0)
+    probe = Probe(ros_context)
+    poses = probe.listen(PoseStamped, "pose", POSE_QOS)
+    client = probe.create_client(ResetPose, "reset")
+
+    def call(request):
+        assert spin_until(executor, client.service_is_ready, 5.0)
+        future = client.call_async(request)
+        assert spin_until(executor, future.done, 5.0)
+        return future.result()
+
+    with spinning(ros_context, sim, probe) as executor:
+        _send_rates(executor, probe, [10.0, 10.0, 10.0], sim)
+        assert spin_until(executor, lambda: len(poses) > 3 and not _still(poses), 10.0)
+        plant, sim_time_s = sim.plant, sim.sim_time_s
+        request = ResetPose.Request(use_initial_pose=False, pose=pose_to_msg(position, orientation))
+        response = call(request)
+        assert not response.success
+        assert response.message.startswith("reset refused: ") and reason in response.message
+        assert sim.plant is plant and sim.sim_time_s >= sim_time_s  # no new plant, no rewind
+        n = len(poses)
+        assert spin_until(executor, lambda: len(poses) > n + 2, 5.0)  # poses go on, moving
+        assert not _still(poses)
+        assert all(np.all(np.isfinite(_position(p))) for p in poses)
+        target = (0.001, 0.0, -0.002)
+        response = call(
+            ResetPose.Request(
+                use_initial_pose=False, pose=pose_to_msg(target, (0.0, 0.0, 0.0, 1.0))
+            )
+        )
+        assert response.success, response.message
+        assert sim.plant is not plant and sim.sim_time_s >= sim_time_s
+        n = len(poses)
+        assert spin_until(executor, lambda: len(poses) > n + 2, 5.0)
+        assert_allclose(_position(poses[-1]), target, atol=1e-15)
