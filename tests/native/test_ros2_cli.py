@@ -167,3 +167,41 @@ def test_launch_file_starts_the_graph(native_env):
     finally:
         launch.stop(timeout_s=15.0)
         launch.close()
+
+
+#: The README's `ros2 action send_goal` goal (docs/nodes.md shows the same line).
+ACTION_GOAL_YAML = (
+    "{header: {frame_id: world}, position: {x: -0.010, y: -0.015, z: 0.020}, "
+    "approach: {x: 4.0, y: 7.0, z: -4.0}}"
+)
+
+
+def test_action_send_goal_with_feedback_reaches_hold_after_a_rejected_goal(native_env):
+    simulator = [
+        executable("helix_sim", "simulator"),
+        "--ros-args",
+        "-p",
+        "real_time_factor:=4.0",
+        "-p",
+        "lockstep:=true",
+    ]
+    controller = [
+        executable("helix_control", "controller"),
+        "--ros-args",
+        "-p",
+        "use_sim_time:=true",
+    ]
+    with running(simulator, controller, env=native_env) as children:
+        send = ["action", "send_goal", "/helix/reach_pose", "helix_msgs/action/ReachPose"]
+        rejected = ros2(
+            *send,
+            "{header: {frame_id: world}, position: {x: 0.5}, approach: {x: 1.0}}",
+            env=native_env,
+            timeout_s=120.0,
+        )
+        assert "Goal was rejected" in rejected.stdout, rejected.stdout + _logs(children)
+        result = ros2(*send, ACTION_GOAL_YAML, "--feedback", env=native_env, timeout_s=180.0)
+    assert "Goal accepted with ID" in result.stdout, result.stdout + result.stderr
+    assert "stage_name: SWIM" in result.stdout  # feedback
+    assert "Goal finished with status: SUCCEEDED" in result.stdout, result.stdout
+    assert "reason: 'HOLD:" in result.stdout or "reason: HOLD:" in result.stdout
