@@ -32,6 +32,8 @@ import threading
 import time
 from pathlib import Path
 
+from helix_rerun.web_viewer import rerun_executable
+
 ROOT = Path(__file__).resolve().parents[1]
 DEFAULT_PNG = ROOT / "docs" / "figures" / "rerun_web_viewer.png"
 CHROMIUM_FLAGS = [
@@ -53,18 +55,6 @@ def free_port() -> int:
     with socket.socket() as s:
         s.bind(("127.0.0.1", 0))
         return s.getsockname()[1]
-
-
-def rerun_cli() -> str:
-    try:
-        import rerun_cli
-
-        binary = Path(rerun_cli.__file__).parent / "rerun"
-        if binary.exists():
-            return str(binary)
-    except ImportError:
-        pass
-    return shutil.which("rerun") or "rerun"
 
 
 class DevTools:
@@ -173,7 +163,7 @@ def start_server(args, web_port: int, grpc_port: int):
     lines: list[str] = []
     if args.rrd:
         argv = [
-            rerun_cli(),
+            rerun_executable(),
             "--serve-web",
             "--bind",
             "127.0.0.1",

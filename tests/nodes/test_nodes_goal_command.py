@@ -10,28 +10,12 @@ pytestmark = [pytest.mark.ros, pytest.mark.graph]
 
 rclpy = pytest.importorskip("rclpy")
 
-from support.nodes_doc import CONTROLLER_YAML, SIM_YAML  # noqa: E402
+from support.node_commands import node_command  # noqa: E402
 from support.processes import Child, executable, running, wait_for_output  # noqa: E402
 
 FIG6 = ["--position", "-0.010", "-0.015", "0.020", "--approach", "4", "7", "-4"]
-SIMULATOR = [
-    executable("helix_sim", "simulator"),
-    "--ros-args",
-    "--params-file",
-    SIM_YAML,
-    "-p",
-    "real_time_factor:=4.0",
-    "-p",
-    "lockstep:=true",
-]
-CONTROLLER = [
-    executable("helix_control", "controller"),
-    "--ros-args",
-    "--params-file",
-    CONTROLLER_YAML,
-    "-p",
-    "use_sim_time:=true",
-]
+SIMULATOR = node_command("helix_sim", "simulator", "real_time_factor:=4.0", "lockstep:=true")
+CONTROLLER = node_command("helix_control", "controller", "use_sim_time:=true")
 
 
 def _goal(*args) -> list[str]:

@@ -19,9 +19,9 @@ from helix_control.mission import Stage  # noqa: E402
 from helix_msgs.msg import ControllerState  # noqa: E402
 from helix_ros.messages import pose_to_msg, s_to_stamp  # noqa: E402
 from helix_ros.qos import POSE_QOS, STATE_QOS  # noqa: E402
-from support.nodes_doc import CONTROLLER_YAML  # noqa: E402
+from support.node_commands import node_command  # noqa: E402
 from support.probe import Probe, spinning  # noqa: E402
-from support.processes import executable, running  # noqa: E402
+from support.processes import running  # noqa: E402
 from support.ros import spin_until  # noqa: E402
 
 FLOOD_RATE_HZ = 10_000.0
@@ -45,12 +45,7 @@ def _flood(publisher, stop: threading.Event, sent: list) -> None:
 
 
 def test_pose_flood_gives_no_false_stale_fault(ros_context, ros_env):
-    controller = [
-        executable("helix_control", "controller"),
-        "--ros-args",
-        "--params-file",
-        CONTROLLER_YAML,
-    ]
+    controller = node_command("helix_control", "controller")
     probe = Probe(ros_context)
     deep = QoSProfile(
         history=STATE_QOS.history,

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import contextlib
 import math
 
 import numpy as np
@@ -162,32 +163,44 @@ def test_no_truth_topic_traffic_without_noise(ros_context):
     assert truths == []
 
 
+@contextlib.contextmanager
+def _moving_simulator(context):
+    """A simulator whose helices turn (10 Hz each), its poses, and ``call(reset_request)``."""
+    from helix_msgs.srv import ResetPose
+
+    sim = _simulator(context, rates_timeout_s=0.0)
+    probe = Probe(context)
+    poses = probe.listen(PoseStamped, "pose", POSE_QOS)
+    client = probe.create_client(ResetPose, "reset")
+    with spinning(context, sim, probe) as executor:
+
+        def call(request):
+            assert spin_until(executor, client.service_is_ready, 5.0)
+            future = client.call_async(request)
+            assert spin_until(executor, future.done, 5.0)
+            return future.result()
+
+        _send_rates(executor, probe, [10.0, 10.0, 10.0], sim)
+        assert spin_until(executor, lambda: len(poses) > 3 and not _still(poses), 10.0)
+        yield sim, poses, call, executor
+
+
 def test_reset_service(ros_context):
     from helix_msgs.srv import ResetPose
     from helix_ros.messages import pose_to_msg
 
-    sim = _simulator(ros_context, rates_timeout_s=0.0)
-    probe = Probe(ros_context)
-    poses = probe.listen(PoseStamped, "pose", POSE_QOS)
-    client = probe.create_client(ResetPose, "reset")
-
-    def call(request):
-        assert spin_until(executor, client.service_is_ready, 5.0)
-        future = client.call_async(request)
-        assert spin_until(executor, future.done, 5.0)
-        return future.result()
-
-    with spinning(ros_context, sim, probe) as executor:
-        _send_rates(executor, probe, [10.0, 10.0, 10.0], sim)
-        assert spin_until(executor, lambda: len(poses) > 3 and not _still(poses), 10.0)
+    with _moving_simulator(ros_context) as (sim, poses, call, executor):
         target = np.array([0.001, -0.002, 0.003])
         q = np.array([0.0, 0.0, math.sin(0.3), math.cos(0.3)])
         response = call(ResetPose.Request(use_initial_pose=False, pose=pose_to_msg(target, q)))
         assert response.success, response.message
-        n = len(poses)
-        assert spin_until(executor, lambda: len(poses) > n + 2, 5.0)
         # Reset stops the helices, so the robot stays at the given pose.
-        assert_allclose(_position(poses[-1]), target, atol=1e-15)
+        # poses sent before the reset may still be in flight: wait for the new pose
+        assert spin_until(
+            executor,
+            lambda: np.allclose(_position(poses[-1]), target, rtol=0.0, atol=1e-15),
+            5.0,
+        )
         assert_allclose(abs(pose_from_msg(poses[-1].pose)[1] @ q), 1.0, atol=1e-12)
         stamps = [stamp_to_s(p.header.stamp) for p in poses]
         assert all(b > a for a, b in zip(stamps, stamps[1:])), "sim time never goes back"
@@ -199,9 +212,12 @@ def test_reset_service(ros_context):
             assert not response.success and "refused" in response.message
         response = call(ResetPose.Request(use_initial_pose=True))
         assert response.success
-        n = len(poses)
-        assert spin_until(executor, lambda: len(poses) > n + 2, 5.0)
-        assert_allclose(_position(poses[-1]), 0.0, atol=1e-15)
+        # poses sent before the reset may still be in flight: wait for the new pose
+        assert spin_until(
+            executor,
+            lambda: np.allclose(_position(poses[-1]), 0.0, rtol=0.0, atol=1e-15),
+            5.0,
+        )
 
 
 @pytest.mark.parametrize(
@@ -300,20 +316,7 @@ def test_a_refused_reset_changes_nothing_then_a_good_one_works(
     from helix_msgs.srv import ResetPose
     from helix_ros.messages import pose_to_msg
 
-    sim = _simulator(ros_context, rates_timeout_s=0.0)
-    probe = Probe(ros_context)
-    poses = probe.listen(PoseStamped, "pose", POSE_QOS)
-    client = probe.create_client(ResetPose, "reset")
-
-    def call(request):
-        assert spin_until(executor, client.service_is_ready, 5.0)
-        future = client.call_async(request)
-        assert spin_until(executor, future.done, 5.0)
-        return future.result()
-
-    with spinning(ros_context, sim, probe) as executor:
-        _send_rates(executor, probe, [10.0, 10.0, 10.0], sim)
-        assert spin_until(executor, lambda: len(poses) > 3 and not _still(poses), 10.0)
+    with _moving_simulator(ros_context) as (sim, poses, call, executor):
         plant, sim_time_s = sim.plant, sim.sim_time_s
         request = ResetPose.Request(use_initial_pose=False, pose=pose_to_msg(position, orientation))
         response = call(request)
@@ -332,6 +335,9 @@ def test_a_refused_reset_changes_nothing_then_a_good_one_works(
         )
         assert response.success, response.message
         assert sim.plant is not plant and sim.sim_time_s >= sim_time_s
-        n = len(poses)
-        assert spin_until(executor, lambda: len(poses) > n + 2, 5.0)
-        assert_allclose(_position(poses[-1]), target, atol=1e-15)
+        # poses sent before the reset may still be in flight: wait for the new pose
+        assert spin_until(
+            executor,
+            lambda: np.allclose(_position(poses[-1]), target, rtol=0.0, atol=1e-15),
+            5.0,
+        )
