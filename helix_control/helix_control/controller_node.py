@@ -199,7 +199,7 @@ def uuid_text(goal_uuid) -> str:
 class _ActionGoal:
     """A ``reach_pose`` goal the controller has started: what its result needs."""
 
-    def __init__(self, goal_handle, goal: Goal, accepted_s: float):
+    def __init__(self, goal_handle, goal: Goal | None, accepted_s: float):
         self.handle = goal_handle
         self.goal = goal
         self.goal_id = uuid_text(goal_handle.goal_id)

@@ -374,7 +374,7 @@ def run(argv: list[str], context=None) -> int:
         if node.message:
             stream = sys.stdout if node.outcome == EXIT_HOLD else sys.stderr
             print(f"goal: {node.message}", file=stream, flush=True)
-        return node.outcome
+        return EXIT_FAULT if node.outcome is None else node.outcome
     finally:
         executor.shutdown()
         node.destroy_node()

@@ -258,14 +258,14 @@ class SimulatorNode(Node):
         if config != self._config:
             self._config = config
             self._restart_plant(self._plant.position_m, self._plant.orientation_xyzw)
-        self._lockstep.timeout_s = values["lockstep_timeout_s"]
+        self._lockstep.timeout_s = self._values["lockstep_timeout_s"]
         if any(
             old[name] != values[name]
             for name in ("real_time_factor", "tick_rate_hz", "pose_rate_hz")
         ):
-            self._pacing.real_time_factor = values["real_time_factor"]
+            self._pacing.real_time_factor = self._values["real_time_factor"]
             self._pacing.anchor()
-            self._schedule.restart(1.0 / values["pose_rate_hz"], self.sim_time_s)
+            self._schedule.restart(1.0 / self._values["pose_rate_hz"], self.sim_time_s)
             self._start_timer()
         return SetParametersResult(successful=True)
 
