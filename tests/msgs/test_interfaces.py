@@ -48,6 +48,7 @@ def test_controller_state_fields_and_stage_constants():
         "ki": "double",
         "rates_hz": "double[3]",
         "fault_reason": "string",
+        "goal_id": "string",
     }
     stages = [
         ControllerState.IDLE,
@@ -58,6 +59,34 @@ def test_controller_state_fields_and_stage_constants():
         ControllerState.FAULT,
     ]
     assert stages == [0, 1, 2, 3, 4, 5]
+
+
+def test_reach_pose_action_fields():
+    from helix_msgs.action import ReachPose
+
+    assert ReachPose.Goal.get_fields_and_field_types() == {
+        "header": "std_msgs/Header",
+        "position": "geometry_msgs/Point",
+        "approach": "geometry_msgs/Vector3",
+        "position_tolerance_m": "double",
+        "angle_tolerance_rad": "double",
+    }
+    assert ReachPose.Result.get_fields_and_field_types() == {
+        "reason": "string",
+        "final_stage": "uint8",
+        "final_position_error_m": "double",
+        "final_approach_error_rad": "double",
+        "elapsed_s": "double",
+        "effort_rev": "double",
+    }
+    assert ReachPose.Feedback.get_fields_and_field_types() == {
+        "stage": "uint8",
+        "stage_name": "string",
+        "distance_m": "double",
+        "heading_error_rad": "double",
+        "latency_s": "double",
+        "fault_reason": "string",
+    }
 
 
 def test_reset_pose_service_fields():
