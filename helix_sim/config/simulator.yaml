@@ -25,6 +25,8 @@
     initial_position_m: [0.0, 0.0, 0.0]
     # start orientation, world-from-body quaternion x, y, z, w; [-1, 1]
     initial_orientation_xyzw: [0.0, 0.0, 0.0, 1.0]
+    # reset and initial positions must lie within +-this on every axis, world frame [m]; (0, 1]
+    reset_position_limit_m: 0.1
     # forward speed per unit rate sum (eq 21) [mm/s/Hz]; (0, 1]
     c1: 0.0213
     # roll rate per unit rate sum (eq 22) [rad/s/Hz]; [-1, 1]
