@@ -14,6 +14,7 @@
   <exec_depend>rclpy</exec_depend>
   <exec_depend>std_msgs</exec_depend>
   <exec_depend>geometry_msgs</exec_depend>
+  <exec_depend>diagnostic_msgs</exec_depend>
 
   <!-- rerun-sdk has no rosdep key: make setup installs it (requirements/rerun-native.txt on a native install) -->
 

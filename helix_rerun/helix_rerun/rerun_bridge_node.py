@@ -36,6 +36,12 @@ time_kind : str
     ``auto`` (``duration`` with ``use_sim_time``, ``timestamp`` otherwise), ``duration``,
     ``timestamp``.
 
+Publishes ``~/status`` (diagnostic_msgs/DiagnosticStatus, latched: reliable, transient local,
+depth 1) once the sinks are attached and again after each ``log/stage`` entry is in the
+recording: values ``sink``, the sinks (``file``, ``grpc``, ...), ``last_stage`` with
+``last_stage_stamp_ns`` (its ``ros_time``) and ``logged_<topic>`` counts. A supervisor waits on
+it instead of reading the log (the main job: HOLD is recorded before it stops the graph).
+
 On SIGINT/SIGTERM the recording is flushed and its sinks closed (the ``.rrd`` gets its footer)
 before the process exits.
 
@@ -51,10 +57,11 @@ import math
 import os
 import sys
 
+from diagnostic_msgs.msg import DiagnosticStatus, KeyValue
 from geometry_msgs.msg import PoseStamped
 from rcl_interfaces.msg import ParameterDescriptor, SetParametersResult
 from rclpy.node import Node
-from rclpy.qos import QoSProfile
+from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
 from std_msgs.msg import Float64MultiArray
 
 from helix_control.conversions import goal_from_msg
@@ -80,6 +87,10 @@ _WARN_THROTTLE_S = 5.0
 _NS_PER_S = 1_000_000_000
 #: Reader queue of the bridge's high-rate subscriptions [messages] (see :func:`recorder_qos`).
 RECORDER_DEPTH = 1000
+#: ``~/status``: latched, so a supervisor that subscribes late still gets the last one.
+STATUS_QOS = QoSProfile(
+    depth=1, reliability=ReliabilityPolicy.RELIABLE, durability=DurabilityPolicy.TRANSIENT_LOCAL
+)
 
 
 def recorder_qos(profile, depth: int = RECORDER_DEPTH):
@@ -230,6 +241,10 @@ class RerunBridge(Node):
         self.state_subscription = self.create_subscription(
             ControllerState, "controller_state", self.state_callback, recorder_qos(STATE_QOS)
         )
+        self._sink = sink
+        self._last_stage = ("", 0)  # name, stamp [ns] of the last log/stage entry
+        self._status_pub = self.create_publisher(DiagnosticStatus, "~/status", STATUS_QOS)
+        self.publish_status()
         where = ", ".join(f"{k} {v}" for k, v in self.sink_info.items()) or "nowhere"
         self.get_logger().info(f"rerun bridge: sink {sink} ({where}); ros_time is a {time_kind}")
 
@@ -331,6 +346,26 @@ class RerunBridge(Node):
         self._count("controller_state")
         if entry is not None:  # logged after the entry is in the recording
             self.get_logger().info(f"stage at {stamp_ns * 1e-9:.3f} s: {entry}")
+            self._last_stage = (stage_name, stamp_ns)
+            self.publish_status()
+
+    def publish_status(self) -> None:
+        """``~/status``: the sinks, the last recorded stage and the message counts."""
+        values = {
+            "sink": self._sink,
+            **self.sink_info,
+            "last_stage": self._last_stage[0],
+            "last_stage_stamp_ns": self._last_stage[1],
+            **{f"logged_{topic}": count for topic, count in self.logged.items()},
+        }
+        self._status_pub.publish(
+            DiagnosticStatus(
+                level=DiagnosticStatus.OK,
+                name=self.get_fully_qualified_name(),
+                message=f"recording (sink {self._sink})",
+                values=[KeyValue(key=k, value=str(v)) for k, v in values.items()],
+            )
+        )
 
     # -- shutdown ------------------------------------------------------------------------
 
