@@ -22,8 +22,9 @@ $(BUILD_STAMP): $(VENV_STAMP) $(PACKAGE_SOURCES) tools/build_workspace.sh
 	@tools/build_workspace.sh
 
 # The main job: the paper's Fig. 6 mission through the whole node graph (DEMO_ARGS: options).
+# It is helix_bringup's installed `main_job` entry point (bin/main_job links to `helix`).
 demo: setup
-	@tools/in_env.sh python tools/main_job.py $(DEMO_ARGS)
+	@tools/in_env.sh main_job $(DEMO_ARGS)
 
 # The whole test suite (PYTEST_ARGS: extra pytest options, e.g. PYTEST_ARGS="-k fuzzy").
 test: setup

@@ -152,7 +152,7 @@ def test_goal_by_topic_pub_then_rates_by_topic_echo(native_env):
 
 
 def test_launch_file_starts_the_graph(native_env):
-    launch = Child(["ros2", "launch", "helix_control", "helix_graph.launch.py"], native_env)
+    launch = Child(["ros2", "launch", "helix_bringup", "helix_graph.launch.py"], native_env)
     try:
 
         def listed():
@@ -165,5 +165,48 @@ def test_launch_file_starts_the_graph(native_env):
         assert isinstance(names, set), launch.output()
         assert "/helix/rerun_bridge" not in names  # bridge:=false is the default
     finally:
-        launch.stop(timeout_s=15.0)
-        launch.close()
+        assert launch.stop() == 0, launch.output()
+    assert "Traceback" not in launch.output() and "process has died" not in launch.output()
+
+
+def test_launch_file_arguments_come_from_the_graph_spec(native_env, tmp_path):
+    from helix_bringup.graph import GRAPH_ARGUMENTS
+
+    shown = ros2("launch", "helix_bringup", "helix_graph.launch.py", "--show-args", env=native_env)
+    assert shown.returncode == 0, shown.stderr
+    for argument in GRAPH_ARGUMENTS:
+        assert f"'{argument.name}'" in shown.stdout, argument.name
+    bad = ros2(
+        "launch",
+        "helix_bringup",
+        "helix_graph.launch.py",
+        "real_time_factor:=fast",
+        env=native_env,
+    )
+    assert bad.returncode != 0 and "real_time_factor must be a number" in bad.stderr + bad.stdout
+    recording = tmp_path / "run.rrd"
+    launch = Child(
+        [
+            "ros2",
+            "launch",
+            "helix_bringup",
+            "helix_graph.launch.py",
+            "bridge:=true",
+            "sink:=save",
+            f"recording_path:={recording}",
+        ],
+        native_env,
+        cwd=tmp_path,
+    )
+    try:
+        names = _until(
+            lambda: (
+                launch.poll() is not None
+                or "/helix/rerun_bridge" in ros2("node", "list", env=native_env).stdout
+            ),
+            60.0,
+        )
+        assert names is True and launch.poll() is None, launch.output()
+    finally:
+        assert launch.stop() == 0, launch.output()
+    assert recording.is_file() and not (tmp_path / "helix.rrd").exists()

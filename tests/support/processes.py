@@ -1,70 +1,55 @@
-"""Child processes for graph tests: started with the test's ROS environment, always stopped.
+"""Child processes for graph tests, through the project's one supervisor
+(:mod:`helix_bringup.supervisor`): own process group, output in a log file that ``output()``
+reads (a full pipe can never block a child), stopped with SIGINT, then SIGTERM, then SIGKILL.
 
-``running(...)`` is a context manager: on exit each child gets SIGTERM (rclpy handles it like
-Ctrl-C and shuts down cleanly; SIGINT may be ignored by background children), then SIGKILL
-after a timeout; output goes to a temporary file that
-``output()`` reads, so a full pipe can never block a child.
+``running(...)`` is a context manager that starts each command and always stops them all;
+``Child(...)`` is one command on its own (e.g. the ``goal`` command beside a graph).
 """
 
 from __future__ import annotations
 
 import contextlib
-import os
-import signal
-import subprocess
 import tempfile
 import time
 from pathlib import Path
 
+from helix_bringup.supervisor import Supervisor
+
 ROOT = Path(__file__).resolve().parents[2]
-INSTALL = ROOT / "ros2_ws" / "install"
 
 
 def executable(package: str, name: str) -> str:
-    """Path of an installed workspace executable (what `ros2 run PKG NAME` runs)."""
-    return str(INSTALL / package / "lib" / package / name)
+    """Path of an installed executable (what `ros2 run PKG NAME` runs)."""
+    from helix_bringup.graph import executable_path
+
+    return str(executable_path(package, name))
 
 
 class Child:
+    """One command under a supervisor of its own."""
+
     def __init__(self, command, env, cwd=None):
-        self.command = [str(c) for c in command]
-        self._log = tempfile.TemporaryFile()
-        self.process = subprocess.Popen(
-            self.command,
-            env=env,
-            cwd=cwd,
-            stdout=self._log,
-            stderr=subprocess.STDOUT,
-            start_new_session=True,
-        )
+        self._folder = tempfile.TemporaryDirectory(prefix="helix-child-")
+        self._supervisor = Supervisor(env, Path(self._folder.name))
+        self._child = self._supervisor.start("child", [str(c) for c in command], cwd)
+        self.command = self._child.argv
+        self.process = self._child.process
 
     def output(self) -> str:
-        self._log.flush()
-        self._log.seek(0)
-        return self._log.read().decode(errors="replace")
+        return self._child.output()
 
     def poll(self):
         return self.process.poll()
 
     def wait(self, timeout_s: float) -> int | None:
-        try:
-            return self.process.wait(timeout=timeout_s)
-        except subprocess.TimeoutExpired:
-            return None
+        deadline = time.monotonic() + timeout_s
+        while self.process.poll() is None and time.monotonic() < deadline:
+            time.sleep(0.02)
+        return self.process.poll()
 
-    def stop(self, timeout_s: float = 5.0) -> int:
-        if self.process.poll() is None:
-            with contextlib.suppress(ProcessLookupError):
-                self.process.send_signal(signal.SIGTERM)
-            if self.wait(timeout_s) is None:
-                with contextlib.suppress(ProcessLookupError):
-                    os.killpg(self.process.pid, signal.SIGKILL)
-                self.process.wait()
-        return self.process.returncode
-
-    def close(self):
-        self.stop()
-        self._log.close()
+    def stop(self) -> int:
+        """Stop it (SIGINT, SIGTERM, SIGKILL after the supervisor's timeouts); its exit code."""
+        return self._supervisor.stop()["child"]
 
 
 @contextlib.contextmanager
@@ -78,15 +63,3 @@ def running(*commands, env, cwd=None):
     finally:
         for child in reversed(children):
             child.stop()
-
-
-def wait_for_output(child: Child, text: str, timeout_s: float) -> bool:
-    """Poll the child's output until ``text`` appears, it exits, or the deadline passes."""
-    deadline = time.monotonic() + timeout_s
-    while time.monotonic() < deadline:
-        if text in child.output():
-            return True
-        if child.poll() is not None:
-            return text in child.output()
-        time.sleep(0.05)
-    return False

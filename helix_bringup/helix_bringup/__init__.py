@@ -1,0 +1,1 @@
+"""Bring-up of the helix graph: the graph spec, the supervisor, `helix`, the main job."""

@@ -1,0 +1,182 @@
+"""The one supervisor (helix_bringup.supervisor) with plain Python children: own process
+groups, logs in files, SIGINT -> SIGTERM -> SIGKILL escalation, nothing left behind, and the
+signal latch that survives repeated signals. No ROS needed."""
+
+from __future__ import annotations
+
+import os
+import signal
+import subprocess
+import sys
+import textwrap
+import time
+
+import pytest
+
+from helix_bringup.supervisor import StopTimeouts, Supervisor
+
+FAST = StopTimeouts(sigint_s=1.0, sigterm_s=1.0, sigkill_s=5.0)
+
+
+def _python(code: str) -> list[str]:
+    return [sys.executable, "-c", textwrap.dedent(code)]
+
+
+def _wait_for(predicate, timeout_s: float = 20.0) -> bool:
+    deadline = time.monotonic() + timeout_s
+    while not predicate():
+        if time.monotonic() > deadline:
+            return False
+        time.sleep(0.02)
+    return True
+
+
+READY_THEN_SLEEP = """
+    import signal, sys, time
+    {setup}
+    print("ready", flush=True)
+    while True:
+        time.sleep(0.05)
+"""
+
+
+def _start(supervisor: Supervisor, name: str, setup: str = ""):
+    child = supervisor.start(name, _python(READY_THEN_SLEEP.format(setup=setup)))
+    assert _wait_for(lambda: "ready" in child.output()), child.output()
+    return child
+
+
+def test_children_have_their_own_group_and_a_log_file(tmp_path):
+    supervisor = Supervisor(os.environ, tmp_path / "logs", FAST)
+    with pytest.raises(ValueError, match="exists already"):
+        _start(supervisor, "a")
+        supervisor.start("a", _python("pass"))  # a name twice: refused
+    b = _start(supervisor, "b")
+    try:
+        for child in supervisor.children:
+            assert os.getpgid(child.pid) == child.pid != os.getpgid(0)
+        assert (tmp_path / "logs" / "b.log").read_text().strip() == "ready"
+        assert supervisor.first_exited() is None
+    finally:
+        codes = supervisor.stop()
+    assert codes == {"a": -signal.SIGINT, "b": -signal.SIGINT}  # Python's default: one SIGINT
+    assert b.signals_sent == [signal.SIGINT]
+
+
+def test_stop_escalates_to_sigterm_then_sigkill(tmp_path):
+    supervisor = Supervisor(os.environ, tmp_path, FAST)
+    deaf_to_int = _start(supervisor, "no_int", "signal.signal(signal.SIGINT, signal.SIG_IGN)")
+    deaf = _start(
+        supervisor,
+        "deaf",
+        "signal.signal(signal.SIGINT, signal.SIG_IGN); "
+        "signal.signal(signal.SIGTERM, signal.SIG_IGN)",
+    )
+    codes = supervisor.stop()
+    assert codes == {"no_int": -signal.SIGTERM, "deaf": -signal.SIGKILL}
+    assert deaf_to_int.signals_sent == [signal.SIGINT, signal.SIGTERM]
+    assert deaf.signals_sent == [signal.SIGINT, signal.SIGTERM, signal.SIGKILL]
+    assert supervisor.stop() == codes  # a second stop is harmless
+
+
+def test_nothing_of_a_child_group_is_left(tmp_path):
+    supervisor = Supervisor(os.environ, tmp_path, FAST)
+    parent = supervisor.start(
+        "parent",
+        _python(
+            """
+            import subprocess, sys, time
+            grandchild = subprocess.Popen([sys.executable, "-c",
+                "import signal, time; signal.signal(signal.SIGINT, signal.SIG_IGN); "
+                "time.sleep(60)"])
+            print("grandchild", grandchild.pid, flush=True)
+            time.sleep(60)
+            """
+        ),
+    )
+    assert _wait_for(lambda: "grandchild" in parent.output()), parent.output()
+    grandchild = int(parent.output().split()[1])
+    supervisor.stop()
+    assert _wait_for(lambda: not _alive(grandchild), 5.0)
+
+
+def _alive(pid: int) -> bool:
+    try:
+        os.kill(pid, 0)
+    except ProcessLookupError:
+        return False
+    # a zombie (exited, not yet reaped by its parent, init here) counts as gone
+    with open(f"/proc/{pid}/stat") as stat:
+        return stat.read().split(")")[-1].split()[0] != "Z"
+
+
+#: Counts the SIGINTs it gets; 0.5 s after the first it exits with 10 + that count.
+COUNTING_SLEEPER = (
+    "import signal, sys, time; got = []; "
+    "signal.signal(signal.SIGINT, lambda *_: got.append(1)); "
+    "[time.sleep(0.05) for _ in iter(lambda: bool(got), True)]; "
+    "time.sleep(0.5); sys.exit(10 + len(got))"
+)
+
+LATCH_SCRIPT = """
+    import sys, tempfile, time
+    from pathlib import Path
+    from helix_bringup.supervisor import SignalLatch, Supervisor
+    if sys.argv[1] == "ignore":
+        import signal
+        signal.signal(signal.SIGINT, signal.SIG_IGN)  # as in a non-interactive shell's `&`
+        signal.signal(signal.SIGTERM, signal.SIG_IGN)
+    supervisor = Supervisor({{}}, Path(tempfile.mkdtemp()))
+    child = supervisor.start("sleeper", [sys.executable, "-c", sys.argv[2]])
+    if sys.argv[1] == "ignore":
+        print("codes", supervisor.stop(), flush=True)
+        sys.exit(0)
+    latch = SignalLatch().install()
+    print("ready", flush=True)
+    while latch.signum is None:
+        time.sleep(0.05)
+    time.sleep(0.3)  # the stop takes a while: the repeated signals land in it
+    codes = supervisor.stop()
+    print(latch.name, latch.count, codes, flush=True)
+"""
+
+
+def _latch_process(mode: str, sleeper: str = COUNTING_SLEEPER) -> subprocess.Popen:
+    return subprocess.Popen(
+        [*_python(LATCH_SCRIPT.format()), mode, sleeper],
+        stdout=subprocess.PIPE,
+        stderr=subprocess.PIPE,
+        text=True,
+        start_new_session=True,
+        env=dict(os.environ, PYTHONPATH=os.pathsep.join(sys.path)),
+    )
+
+
+@pytest.mark.parametrize(
+    "signals",
+    [(signal.SIGINT,), (signal.SIGINT, signal.SIGINT), (signal.SIGTERM, signal.SIGTERM)],
+    ids=["int", "int-int", "term-term"],
+)
+def test_the_latch_keeps_the_first_signal_and_ignores_the_rest(signals):
+    process = _latch_process("latch")
+    try:
+        assert process.stdout.readline().strip() == "ready"
+        for sig in signals:
+            os.killpg(process.pid, sig)  # the whole group, like `timeout -s INT`
+            time.sleep(0.05)
+        out, err = process.communicate(timeout=30)
+    finally:
+        if process.poll() is None:
+            process.kill()
+    assert process.returncode == 0 and "Traceback" not in err, err
+    name, count, codes = out.split(" ", 2)
+    assert name == signals[0].name and int(count) == len(signals)
+    assert codes.strip() == "{'sleeper': 11}"  # the child got exactly one SIGINT
+
+
+def test_a_child_stops_on_sigint_even_when_the_supervisor_ignores_it():
+    # A plain Python child: it would inherit the ignored SIGINT and need SIGTERM (-15).
+    process = _latch_process("ignore", "import time; time.sleep(60)")
+    out, err = process.communicate(timeout=30)
+    assert process.returncode == 0, err
+    assert out.strip() == "codes {'sleeper': -2}"
