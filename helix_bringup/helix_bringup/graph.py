@@ -30,13 +30,15 @@ from dataclasses import dataclass, field
 from pathlib import Path
 
 #: Where a lockstep simulator's wait for the controller's answer ends [s of wall time]. The
-#: wait is there only so a dead controller cannot stop sim time for ever; an answer later than
+#: wait is there only so a hung controller cannot stop sim time for ever. An answer later than
 #: this arrives while the simulator waits for the answer to the *next* pose and is taken for
-#: it, so from then on the loop runs one pose period behind (each late answer adds one more).
-#: On a loaded 2-core machine answers took more than the simulator's default (0.1 s), which
-#: is how the Fig. 6 graph test once ended in ORIENT after HOLD. Scheduling delays stay far
-#: below this bound; a dead controller costs this much wall time per pose.
-LOCKSTEP_TIMEOUT_S = 2.0
+#: it, so from then on the loop runs one pose period behind (each late answer adds one more):
+#: beside two CPU hogs answers came later than the simulator's default (0.1 s) in 3 of 5 Fig. 6
+#: runs, which changed the final errors, and is how the Fig. 6 graph test once ended in ORIENT
+#: after HOLD. Kept below the controller's ``wall_pose_timeout_s`` (2 s): a pose lost at start-up
+#: (the simulator can match the controller's rates publisher before the controller's pose
+#: subscription matches the simulator) then costs 1 s, not a 'stale pose' FAULT.
+LOCKSTEP_TIMEOUT_S = 1.0
 
 NODE_NAMES = ("simulator", "controller", "rerun_bridge")
 SINK_CHOICES = ("auto", "save", "spawn", "connect", "serve")
