@@ -37,10 +37,11 @@ time_kind : str
     ``timestamp``.
 
 Publishes ``~/status`` (diagnostic_msgs/DiagnosticStatus, latched: reliable, transient local,
-depth 1) once the sinks are attached and again after each ``log/stage`` entry is in the
-recording: values ``sink``, the sinks (``file``, ``grpc``, ...), ``last_stage`` with
-``last_stage_stamp_ns`` (its ``ros_time``) and ``logged_<topic>`` counts. A supervisor waits on
-it instead of reading the log (the main job: HOLD is recorded before it stops the graph).
+depth 1) once the node spins with its sinks attached (so a supervisor that sees it may stop
+the node at once) and again after each ``log/stage`` entry is in the recording: values
+``sink``, the sinks (``file``, ``grpc``, ...), ``last_stage`` with ``last_stage_stamp_ns`` (its
+``ros_time``) and ``logged_<topic>`` counts. A supervisor waits on it instead of reading the
+log (the main job: HOLD is recorded before it stops the graph).
 
 On SIGINT/SIGTERM the recording is flushed and its sinks closed (the ``.rrd`` gets its footer)
 before the process exits.
@@ -60,6 +61,7 @@ import sys
 from diagnostic_msgs.msg import DiagnosticStatus, KeyValue
 from geometry_msgs.msg import PoseStamped
 from rcl_interfaces.msg import ParameterDescriptor, SetParametersResult
+from rclpy.clock import Clock, ClockType
 from rclpy.node import Node
 from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
 from std_msgs.msg import Float64MultiArray
@@ -244,7 +246,9 @@ class RerunBridge(Node):
         self._sink = sink
         self._last_stage = ("", 0)  # name, stamp [ns] of the last log/stage entry
         self._status_pub = self.create_publisher(DiagnosticStatus, "~/status", STATUS_QOS)
-        self.publish_status()
+        self._first_status = self.create_timer(
+            0.001, self._first_status_callback, clock=Clock(clock_type=ClockType.STEADY_TIME)
+        )
         where = ", ".join(f"{k} {v}" for k, v in self.sink_info.items()) or "nowhere"
         self.get_logger().info(f"rerun bridge: sink {sink} ({where}); ros_time is a {time_kind}")
 
@@ -348,6 +352,10 @@ class RerunBridge(Node):
             self.get_logger().info(f"stage at {stamp_ns * 1e-9:.3f} s: {entry}")
             self._last_stage = (stage_name, stamp_ns)
             self.publish_status()
+
+    def _first_status_callback(self) -> None:
+        self.destroy_timer(self._first_status)
+        self.publish_status()
 
     def publish_status(self) -> None:
         """``~/status``: the sinks, the last recorded stage and the message counts."""
