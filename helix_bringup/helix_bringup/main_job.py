@@ -314,12 +314,15 @@ class Job:
         if dead is not None:
             raise JobFailed(f"{dead.name} exited with status {dead.returncode}:\n{dead.tail()}")
 
-    def spin_until(self, predicate, timeout_s: float, what: str) -> None:
+    def spin_until(self, predicate, timeout_s: float, what) -> None:
+        """Spin until ``predicate()``; ``what`` (a text, or a function giving one) names it
+        in the timeout's reason."""
         deadline = time.monotonic() + timeout_s
         while not predicate():
             self.check()
             if time.monotonic() > deadline:
-                raise JobFailed(f"timed out after {timeout_s:g} s waiting for {what}")
+                reason = what() if callable(what) else what
+                raise JobFailed(f"timed out after {timeout_s:g} s waiting for {reason}")
             self.executor.spin_once(timeout_sec=_SPIN_S)
             self.show()
 
@@ -328,20 +331,23 @@ class Job:
         self.printer.show(progress_line(self.monitor.progress, wall_s, self.monitor.now_s()), force)
 
     def wait_for_graph(self, specs) -> None:
-        """Every node connected (read from the ROS graph), a pose, the clock, the bridge."""
+        """Every node connected (read from the ROS graph), the clock, the bridge's status, and
+        the controller answering poses (an IDLE state: its pose subscription is matched)."""
         from helix_bringup.monitor import missing_connections
 
         progress = self.monitor.progress
-        self.spin_until(
-            lambda: (
-                not missing_connections(self.monitor, specs)
-                and progress.last_pose is not None
-                and progress.bridge is not None
-                and self.monitor.now_s() > 0.0
-            ),
-            STARTUP_TIMEOUT_S,
-            "the graph: " + "; ".join(missing_connections(self.monitor, specs) or ["poses"]),
-        )
+
+        def missing() -> list[str]:
+            found = missing_connections(self.monitor, specs)
+            if progress.last_pose is None or self.monitor.now_s() <= 0.0:
+                found.append("no pose and clock yet")
+            if progress.last_state is None or progress.last_state.stage_name != "IDLE":
+                found.append("the controller has not answered a pose (IDLE)")
+            if progress.bridge is None:
+                found.append("no rerun_bridge/status yet")
+            return found
+
+        self.spin_until(lambda: not missing(), STARTUP_TIMEOUT_S, lambda: "; ".join(missing()))
 
     def fly(self) -> None:
         """Send the goal and wait for HOLD (``JobFailed`` on a rejection, FAULT or timeout)."""
@@ -359,6 +365,8 @@ class Job:
             return progress.hold is not None
 
         self.monitor.send_goal()
+        self.printer.done()
+        print(f"goal sent to /{NAMESPACE}/goal; flying to HOLD", flush=True)
         self.spin_until(settled, self.timeout_s, "HOLD (the mission did not finish; --timeout)")
         self.show(force=True)
         self.printer.done()

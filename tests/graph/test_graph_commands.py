@@ -1,12 +1,18 @@
 """The installed commands as a user runs them: `goal` exit codes, `helix run` with remaps and
-parameter files, `helix graph` start and stop."""
+parameter files, the tools on PATH, `helix graph` start, its bridge's recording, and its stop
+on once-or-repeated SIGINT/SIGTERM (10 trials of each pattern, the signal also to the whole
+process group as `timeout -s INT` sends it)."""
 
 from __future__ import annotations
 
 import os
+import queue
 import re
 import signal
 import subprocess
+import time
+from concurrent.futures import ThreadPoolExecutor
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -14,11 +20,16 @@ import pytest
 pytestmark = [pytest.mark.ros, pytest.mark.graph]
 
 rclpy = pytest.importorskip("rclpy")
+from bridge.rrd_contents import read_recording  # noqa: E402
+from diagnostic_msgs.msg import DiagnosticStatus  # noqa: E402
 from geometry_msgs.msg import PoseStamped  # noqa: E402
 from rclpy.parameter import Parameter  # noqa: E402
 
+from helix_bringup.graph import GraphOptions, graph_nodes  # noqa: E402
+from helix_bringup.monitor import missing_connections  # noqa: E402
 from helix_control.mission import Stage  # noqa: E402
 from helix_msgs.msg import ControllerState  # noqa: E402
+from helix_rerun.rerun_bridge_node import STATUS_QOS  # noqa: E402
 from helix_ros.messages import stamp_to_s  # noqa: E402
 from helix_ros.qos import POSE_QOS, STATE_QOS  # noqa: E402
 from support.nodes_doc import SIM_YAML  # noqa: E402
@@ -145,7 +156,37 @@ def test_helix_run_with_namespace_remap_and_parameter_file(ros_context, ros_env)
     np.testing.assert_allclose(steps, 0.02, atol=1e-6)
 
 
-def test_helix_graph_runs_the_loop_and_stops_every_child(ros_context, ros_env):
+def _gone(pid: int) -> bool:
+    """No process ``pid`` and no process group ``pid`` left (zombies count as gone)."""
+    for probe in (os.killpg, os.kill):
+        try:
+            probe(pid, 0)
+        except ProcessLookupError:
+            continue
+        try:
+            with open(f"/proc/{pid}/stat") as stat:
+                if stat.read().split(")")[-1].split()[0] != "Z":
+                    return False
+        except FileNotFoundError:
+            continue
+    return True
+
+
+def _graph_pids(output: str) -> list[int]:
+    return [int(p) for p in re.search(r"pids ([\d ]+)\)", output).group(1).split()]
+
+
+def test_helix_graph_bad_options_exit_2_then_it_runs_the_loop_and_stops(ros_context, ros_env):
+    for bad, message in (
+        (["--real-time-factor", "0"], "real_time_factor must be in"),
+        (["--sink", "screen"], "sink must be one of"),
+        (["--bridges"], "unrecognized arguments"),
+    ):
+        result = subprocess.run(
+            [HELIX, "graph", *bad], env=ros_env, capture_output=True, text=True, timeout=60
+        )
+        assert result.returncode == 2 and message in result.stderr, result.stderr
+        assert "Traceback" not in result.stderr and "pids" not in result.stderr
     probe = Probe(ros_context)
     states = probe.listen(ControllerState, "controller_state", STATE_QOS)
     graph = Child([HELIX, "graph", "--real-time-factor", "4"], env=ros_env)
@@ -154,12 +195,171 @@ def test_helix_graph_runs_the_loop_and_stops_every_child(ros_context, ros_env):
             assert spin_until(executor, lambda: any(s.stage == Stage.IDLE for s in states), 30.0), (
                 graph.output()
             )
-        pids = [int(p) for p in re.search(r"pids ([\d ]+)\)", graph.output()).group(1).split()]
+        pids = _graph_pids(graph.output())
         assert len(pids) == 2
         graph.process.send_signal(signal.SIGTERM)
         assert graph.wait(15.0) == 0, graph.output()
     finally:
         graph.stop()
-    for pid in pids:
-        with pytest.raises(ProcessLookupError):
-            os.kill(pid, 0)
+    assert all(_gone(pid) for pid in pids)
+
+
+def _start_graph_with_bridge(context, env, recording: Path):
+    """`helix graph --bridge` in its own session (like a terminal job); waits until the ROS
+    graph is connected and every node spins: the bridge's status is out (it comes from its
+    spin), the simulator publishes poses and the controller answers them (seen from
+    ``context``)."""
+    specs = graph_nodes(GraphOptions(bridge=True))
+    graph = subprocess.Popen(
+        [
+            HELIX,
+            "graph",
+            "--bridge",
+            "--sink",
+            "save",
+            "--recording-path",
+            str(recording),
+            "--log-dir",
+            str(recording.parent / "logs"),
+        ],
+        env=env,
+        stdout=subprocess.PIPE,
+        stderr=subprocess.STDOUT,
+        text=True,
+        start_new_session=True,
+    )
+    probe = Probe(context)
+    status = probe.listen(DiagnosticStatus, "rerun_bridge/status", STATUS_QOS)
+    states = probe.listen(ControllerState, "controller_state", STATE_QOS)
+    with spinning(context, probe) as executor:
+        up = spin_until(
+            executor,
+            lambda: (
+                graph.poll() is not None
+                or (status and states and not missing_connections(probe, specs))
+            ),
+            90.0,
+        )
+    return graph, up, status
+
+
+def _logs(folder: Path) -> str:
+    return "\n".join(f"--- {p.name}\n{p.read_text()}" for p in sorted(folder.glob("*.log")))
+
+
+def test_helix_graph_bridge_records_the_scene_in_the_namespace(ros_context, ros_env, tmp_path):
+    recording = tmp_path / "graph.rrd"
+    graph, up, status = _start_graph_with_bridge(ros_context, ros_env, recording)
+    try:
+        assert up and graph.poll() is None, _logs(tmp_path / "logs")
+        assert status[-1].name == "/helix/rerun_bridge"
+        probe = Probe(ros_context)
+        states = probe.listen(ControllerState, "controller_state", STATE_QOS)
+        with spinning(ros_context, probe) as executor:  # the loop runs: the scene fills
+            assert spin_until(executor, lambda: len(states) >= 50, 60.0)
+        os.killpg(graph.pid, signal.SIGINT)
+        output, _ = graph.communicate(timeout=60)
+    finally:
+        if graph.poll() is None:
+            os.killpg(graph.pid, signal.SIGKILL)
+            graph.wait()
+    assert graph.returncode == 0, output + _logs(tmp_path / "logs")
+    assert f"recording {recording}" in output
+    rec = read_recording(recording)
+    assert rec.has_footer
+    _, translations = rec.series("world/robot", "Transform3D:translation")
+    _, rates = rec.series("plots/rates", "Scalars:scalars")
+    assert len(translations) >= 50 and len(rates) >= 50  # not the empty scene of before
+
+
+def send(process: subprocess.Popen, target: str, signals) -> None:
+    """The signals 50 ms apart, to the process or to its whole group."""
+    for sig in signals:
+        if target == "group":
+            os.killpg(process.pid, sig)
+        else:
+            process.send_signal(sig)
+        time.sleep(0.05)  # the pattern under test: a second signal 50 ms after the first
+
+
+def graph_trial(domain_id: int, folder: Path, target: str, signals) -> str:
+    """One `helix graph --bridge` start, signals once up, stop; '' or what went wrong."""
+    from rclpy.context import Context
+
+    folder.mkdir(parents=True)
+    env = dict(os.environ, ROS_DOMAIN_ID=str(domain_id), PYTHONUNBUFFERED="1")
+    context = Context()
+    rclpy.init(context=context, domain_id=domain_id)
+    recording = folder / "graph.rrd"
+    try:
+        graph, up, _ = _start_graph_with_bridge(context, env, recording)
+        try:
+            if up and graph.poll() is None:
+                send(graph, target, signals)
+            output, _ = graph.communicate(timeout=60)
+        finally:
+            if graph.poll() is None:
+                os.killpg(graph.pid, signal.SIGKILL)
+                graph.wait()
+    finally:
+        rclpy.try_shutdown(context=context)
+    logs = _logs(folder / "logs")
+    problems = [
+        text
+        for text, bad in (
+            ("not up", not up),
+            (f"exit {graph.returncode}", graph.returncode != 0),
+            ("not every node exited 0", "every node exited 0" not in output),
+            ("a traceback", "Traceback" in output + logs),
+            ("a process left", not all(_gone(pid) for pid in _graph_pids(output or "pids 0)"))),
+            ("no footer", not (recording.is_file() and read_recording(recording).has_footer)),
+        )
+        if bad
+    ]
+    return f"{', '.join(problems)}:\n{output}{logs}" if problems else ""
+
+
+#: target (the process, or its whole group as `timeout -s INT` signals it) and the signals.
+SIGNAL_PATTERNS = {
+    "int": ("pid", (signal.SIGINT,)),
+    "int-int": ("pid", (signal.SIGINT, signal.SIGINT)),
+    "term": ("pid", (signal.SIGTERM,)),
+    "term-term": ("pid", (signal.SIGTERM, signal.SIGTERM)),
+    "group-int-int": ("group", (signal.SIGINT, signal.SIGINT)),
+}
+TRIALS = 10
+PARALLEL_TRIALS = 4
+
+
+def trial_domains(count: int) -> list[int]:
+    """Domain ids of the trials: 201..232, away from the tests' 1..100 and the main job's."""
+    first = os.getpid() * 7
+    return [201 + (first + k) % 32 for k in range(count)]
+
+
+def run_trials(trial, patterns: dict, trials: int, tmp_path: Path) -> dict[str, str]:
+    """``trial(domain_id, folder, target, signals)`` for each pattern ``trials`` times, a few
+    at once (each in a DDS domain of its own); the failures by name."""
+    jobs = [(name, k) for name in patterns for k in range(trials)]
+    domains = trial_domains(PARALLEL_TRIALS)
+    free = queue.Queue()
+    for domain in domains:
+        free.put(domain)
+
+    def one(job):
+        name, k = job
+        domain = free.get()
+        try:
+            return f"{name} #{k}", trial(domain, tmp_path / f"{name}-{k}", *patterns[name])
+        finally:
+            free.put(domain)
+
+    with ThreadPoolExecutor(PARALLEL_TRIALS) as pool:
+        results = dict(pool.map(one, jobs))
+    return {name: problem for name, problem in results.items() if problem}
+
+
+def test_helix_graph_stops_cleanly_on_once_or_repeated_signals(ros_context, tmp_path):
+    """10 trials of each pattern: exit 0, no traceback, no process left, recording closed."""
+    failures = run_trials(graph_trial, SIGNAL_PATTERNS, TRIALS, tmp_path)
+    assert not failures, "\n\n".join(f"{k}: {v}" for k, v in failures.items())
