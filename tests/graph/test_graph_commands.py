@@ -6,12 +6,9 @@ process group as `timeout -s INT` sends it)."""
 from __future__ import annotations
 
 import os
-import queue
 import re
 import signal
 import subprocess
-import time
-from concurrent.futures import ThreadPoolExecutor
 from pathlib import Path
 
 import numpy as np
@@ -36,6 +33,7 @@ from support.nodes_doc import SIM_YAML  # noqa: E402
 from support.probe import Probe, spinning  # noqa: E402
 from support.processes import ROOT, Child, executable, running  # noqa: E402
 from support.ros import spin_until  # noqa: E402
+from support.signals import SIGNAL_PATTERNS, TRIALS, gone, run_trials, send  # noqa: E402
 
 HELIX = str(ROOT / "bin" / "helix")
 GOAL = executable("helix_control", "goal")
@@ -156,22 +154,6 @@ def test_helix_run_with_namespace_remap_and_parameter_file(ros_context, ros_env)
     np.testing.assert_allclose(steps, 0.02, atol=1e-6)
 
 
-def _gone(pid: int) -> bool:
-    """No process ``pid`` and no process group ``pid`` left (zombies count as gone)."""
-    for probe in (os.killpg, os.kill):
-        try:
-            probe(pid, 0)
-        except ProcessLookupError:
-            continue
-        try:
-            with open(f"/proc/{pid}/stat") as stat:
-                if stat.read().split(")")[-1].split()[0] != "Z":
-                    return False
-        except FileNotFoundError:
-            continue
-    return True
-
-
 def _graph_pids(output: str) -> list[int]:
     return [int(p) for p in re.search(r"pids ([\d ]+)\)", output).group(1).split()]
 
@@ -201,7 +183,7 @@ def test_helix_graph_bad_options_exit_2_then_it_runs_the_loop_and_stops(ros_cont
         assert graph.wait(15.0) == 0, graph.output()
     finally:
         graph.stop()
-    assert all(_gone(pid) for pid in pids)
+    assert all(gone(pid) for pid in pids)
 
 
 def _start_graph_with_bridge(context, env, recording: Path):
@@ -272,16 +254,6 @@ def test_helix_graph_bridge_records_the_scene_in_the_namespace(ros_context, ros_
     assert len(translations) >= 50 and len(rates) >= 50  # not the empty scene of before
 
 
-def send(process: subprocess.Popen, target: str, signals) -> None:
-    """The signals 50 ms apart, to the process or to its whole group."""
-    for sig in signals:
-        if target == "group":
-            os.killpg(process.pid, sig)
-        else:
-            process.send_signal(sig)
-        time.sleep(0.05)  # the pattern under test: a second signal 50 ms after the first
-
-
 def graph_trial(domain_id: int, folder: Path, target: str, signals) -> str:
     """One `helix graph --bridge` start, signals once up, stop; '' or what went wrong."""
     from rclpy.context import Context
@@ -311,52 +283,12 @@ def graph_trial(domain_id: int, folder: Path, target: str, signals) -> str:
             (f"exit {graph.returncode}", graph.returncode != 0),
             ("not every node exited 0", "every node exited 0" not in output),
             ("a traceback", "Traceback" in output + logs),
-            ("a process left", not all(_gone(pid) for pid in _graph_pids(output or "pids 0)"))),
+            ("a process left", not all(gone(pid) for pid in _graph_pids(output or "pids 0)"))),
             ("no footer", not (recording.is_file() and read_recording(recording).has_footer)),
         )
         if bad
     ]
     return f"{', '.join(problems)}:\n{output}{logs}" if problems else ""
-
-
-#: target (the process, or its whole group as `timeout -s INT` signals it) and the signals.
-SIGNAL_PATTERNS = {
-    "int": ("pid", (signal.SIGINT,)),
-    "int-int": ("pid", (signal.SIGINT, signal.SIGINT)),
-    "term": ("pid", (signal.SIGTERM,)),
-    "term-term": ("pid", (signal.SIGTERM, signal.SIGTERM)),
-    "group-int-int": ("group", (signal.SIGINT, signal.SIGINT)),
-}
-TRIALS = 10
-PARALLEL_TRIALS = 4
-
-
-def trial_domains(count: int) -> list[int]:
-    """Domain ids of the trials: 201..232, away from the tests' 1..100 and the main job's."""
-    first = os.getpid() * 7
-    return [201 + (first + k) % 32 for k in range(count)]
-
-
-def run_trials(trial, patterns: dict, trials: int, tmp_path: Path) -> dict[str, str]:
-    """``trial(domain_id, folder, target, signals)`` for each pattern ``trials`` times, a few
-    at once (each in a DDS domain of its own); the failures by name."""
-    jobs = [(name, k) for name in patterns for k in range(trials)]
-    domains = trial_domains(PARALLEL_TRIALS)
-    free = queue.Queue()
-    for domain in domains:
-        free.put(domain)
-
-    def one(job):
-        name, k = job
-        domain = free.get()
-        try:
-            return f"{name} #{k}", trial(domain, tmp_path / f"{name}-{k}", *patterns[name])
-        finally:
-            free.put(domain)
-
-    with ThreadPoolExecutor(PARALLEL_TRIALS) as pool:
-        results = dict(pool.map(one, jobs))
-    return {name: problem for name, problem in results.items() if problem}
 
 
 def test_helix_graph_stops_cleanly_on_once_or_repeated_signals(ros_context, tmp_path):

@@ -21,17 +21,18 @@ import signal
 import subprocess
 import sys
 import threading
-import time
 from pathlib import Path
 
 import numpy as np
 import pytest
 from bridge.rrd_contents import read_recording  # tests/bridge/rrd_contents.py
 
+from support.signals import SIGNAL_PATTERNS, TRIALS, gone, run_trials, send
+
 pytestmark = [pytest.mark.ros, pytest.mark.graph]
 
 ROOT = Path(__file__).resolve().parents[2]
-MAIN_JOB = ROOT / "tools" / "main_job.py"
+MAIN_JOB = ROOT / "bin" / "main_job"  # the link to `helix`, which runs the entry point
 POSITION_TOLERANCE_M = 5e-6
 ANGLE_TOLERANCE_DEG = 0.05
 REACQUIRE_FACTOR = 2.0
@@ -43,23 +44,9 @@ def _needs_ros(ros_context):
     """Skips (or fails under make test) like every ROS test when the build is missing."""
 
 
-def _gone(pid: int) -> bool:
-    try:
-        os.killpg(pid, 0)
-    except ProcessLookupError:
-        pass
-    else:
-        return False
-    try:
-        os.kill(pid, 0)
-    except ProcessLookupError:
-        return True
-    return False
-
-
 def _run_main_job(args, env, timeout_s=150):
     return subprocess.run(
-        [sys.executable, str(MAIN_JOB), *args],
+        [str(MAIN_JOB), *args],
         env=env,
         text=True,
         capture_output=True,
@@ -87,7 +74,7 @@ def test_main_job_flies_fig6_like_the_headless_experiment(ros_env, ros_domain_id
 
     summary = json.loads((out / "summary.json").read_text())
     for pid in summary["process_ids"].values():
-        assert _gone(pid), f"process {pid} is still running"
+        assert gone(pid), f"process {pid} is still running"
     assert summary["exit_codes"] == {"simulator": 0, "controller": 0, "rerun_bridge": 0}
 
     headless = json.loads(
@@ -127,48 +114,60 @@ def test_main_job_flies_fig6_like_the_headless_experiment(ros_env, ros_domain_id
     assert max(max(abs(v) for v in r) for r in rates) == pytest.approx(50.0)
 
 
-def test_main_job_stops_everything_on_ctrl_c(ros_env, ros_domain_id, tmp_path):
-    out = tmp_path / "interrupted"
+def main_job_trial(domain_id: int, folder: Path, target: str, signals) -> str:
+    """One main job, signalled once its goal is out; '' or what went wrong."""
     job = subprocess.Popen(
-        [
-            sys.executable,
-            str(MAIN_JOB),
-            "--out",
-            str(out),
-            "--domain-id",
-            str(ros_domain_id),
-            "--no-headless",
-        ],
-        env=ros_env,
+        [str(MAIN_JOB), "--out", str(folder), "--domain-id", str(domain_id), "--no-headless"],
+        env=dict(os.environ, PYTHONUNBUFFERED="1"),
         text=True,
         stdout=subprocess.PIPE,
         stderr=subprocess.STDOUT,
         start_new_session=True,
     )
     lines: list[str] = []
-    reader = threading.Thread(
-        target=lambda: lines.extend(line.rstrip() for line in job.stdout), daemon=True
-    )
+    goal_out = threading.Event()
+
+    def read():
+        for line in job.stdout:
+            lines.append(line.rstrip())
+            if line.startswith("goal sent"):
+                goal_out.set()
+        goal_out.set()  # the job ended
+
+    reader = threading.Thread(target=read, daemon=True)
     reader.start()
     try:
-        deadline = time.monotonic() + 90
-        while not any(" SWIM " in line for line in lines):
-            assert job.poll() is None and time.monotonic() < deadline, lines
-            time.sleep(0.1)  # waiting on another process's output; the deadline bounds it
-        job.send_signal(signal.SIGINT)  # what Ctrl-C sends to the job (children have theirs)
-        returncode = job.wait(60)
+        if goal_out.wait(120) and job.poll() is None:  # bounded wait on the job's own output
+            send(job, target, signals)
+        returncode = job.wait(90)
     finally:
         if job.poll() is None:
             os.killpg(job.pid, signal.SIGKILL)
             job.wait(10)
         reader.join(10)
-    assert returncode == 130, lines
-    for pid in _pids("\n".join(lines)).values():
-        assert _gone(pid), f"process {pid} is still running"
-    rec = read_recording(out / "helix_fig6.rrd")
-    assert rec.has_footer, "the bridge closed the recording on the way out"
-    stages = [c["TextLog:text"][0].split()[0] for _, c in rec.rows["log/stage"]]
-    assert "SWIM" in stages and "HOLD" not in stages
+    output = "\n".join(lines)
+    logs = "\n".join(p.read_text() for p in sorted((folder / "logs").glob("*.log")))
+    recording = folder / "helix_fig6.rrd"
+    pids = _pids(output) if "processes: " in output else {}
+    problems = [
+        text
+        for text, bad in (
+            (f"exit {returncode}, not 130", returncode != 130),
+            ("no goal sent", not any(line.startswith("goal sent") for line in lines)),
+            ("a traceback", "Traceback" in output + logs),
+            ("a process left", not pids or not all(gone(pid) for pid in pids.values())),
+            ("no footer", not (recording.is_file() and read_recording(recording).has_footer)),
+        )
+        if bad
+    ]
+    return f"{', '.join(problems)}:\n{output}\n{logs[-3000:]}" if problems else ""
+
+
+def test_main_job_stops_everything_on_once_or_repeated_signals(ros_context, tmp_path):
+    """10 trials of each pattern: exit 130 (interrupted), no traceback, no process left, the
+    recording closed."""
+    failures = run_trials(main_job_trial, SIGNAL_PATTERNS, TRIALS, tmp_path)
+    assert not failures, "\n\n".join(f"{k}: {v}" for k, v in failures.items())
 
 
 def test_main_job_fails_with_the_reason(ros_env, ros_domain_id, tmp_path):
@@ -195,4 +194,4 @@ def test_main_job_fails_with_the_reason(ros_env, ros_domain_id, tmp_path):
     assert result.returncode == 1, result.stdout + result.stderr
     assert "rejected the goal" in result.stderr and "workspace" in result.stderr
     for pid in _pids(result.stdout).values():
-        assert _gone(pid)
+        assert gone(pid)

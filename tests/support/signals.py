@@ -1,0 +1,79 @@
+"""Signals to supervisors in tests: the patterns of issue 14 (SIGINT or SIGTERM, once or
+twice 50 ms apart, to the process or to its whole group as `timeout -s INT` sends it), a runner
+that repeats a trial of each pattern a few at once in DDS domains of their own, and a check
+that no process is left."""
+
+from __future__ import annotations
+
+import os
+import queue
+import signal
+import subprocess
+import time
+from concurrent.futures import ThreadPoolExecutor
+from pathlib import Path
+
+#: target (the process, or its whole group as `timeout -s INT` signals it) and the signals.
+SIGNAL_PATTERNS = {
+    "int": ("pid", (signal.SIGINT,)),
+    "int-int": ("pid", (signal.SIGINT, signal.SIGINT)),
+    "term": ("pid", (signal.SIGTERM,)),
+    "term-term": ("pid", (signal.SIGTERM, signal.SIGTERM)),
+    "group-int-int": ("group", (signal.SIGINT, signal.SIGINT)),
+}
+TRIALS = 10
+PARALLEL_TRIALS = 4
+
+
+def trial_domains(count: int) -> list[int]:
+    """Domain ids of the trials: 201..232, away from the tests' 1..100 and the main job's."""
+    first = os.getpid() * 7
+    return [201 + (first + k) % 32 for k in range(count)]
+
+
+def run_trials(trial, patterns: dict, trials: int, tmp_path: Path) -> dict[str, str]:
+    """``trial(domain_id, folder, target, signals)`` for each pattern ``trials`` times, a few
+    at once (each in a DDS domain of its own); the failures by name."""
+    jobs = [(name, k) for name in patterns for k in range(trials)]
+    domains = trial_domains(PARALLEL_TRIALS)
+    free = queue.Queue()
+    for domain in domains:
+        free.put(domain)
+
+    def one(job):
+        name, k = job
+        domain = free.get()
+        try:
+            return f"{name} #{k}", trial(domain, tmp_path / f"{name}-{k}", *patterns[name])
+        finally:
+            free.put(domain)
+
+    with ThreadPoolExecutor(PARALLEL_TRIALS) as pool:
+        results = dict(pool.map(one, jobs))
+    return {name: problem for name, problem in results.items() if problem}
+
+
+def send(process: subprocess.Popen, target: str, signals) -> None:
+    """The signals 50 ms apart, to the process or to its whole group."""
+    for sig in signals:
+        if target == "group":
+            os.killpg(process.pid, sig)
+        else:
+            process.send_signal(sig)
+        time.sleep(0.05)  # the pattern under test: a second signal 50 ms after the first
+
+
+def gone(pid: int) -> bool:
+    """No process ``pid`` and no process group ``pid`` left (zombies count as gone)."""
+    for probe in (os.killpg, os.kill):
+        try:
+            probe(pid, 0)
+        except ProcessLookupError:
+            continue
+        try:
+            with open(f"/proc/{pid}/stat") as stat:
+                if stat.read().split(")")[-1].split()[0] != "Z":
+                    return False
+        except FileNotFoundError:
+            continue
+    return True
