@@ -57,4 +57,4 @@ WORKDIR /helix
 ENV PATH=/helix/bin:$PATH
 COPY docker/entrypoint.sh /helix_entrypoint.sh
 ENTRYPOINT ["/helix_entrypoint.sh"]
-CMD ["ros2", "launch", "helix_control", "helix_graph.launch.py"]
+CMD ["ros2", "launch", "helix_bringup", "helix_graph.launch.py"]

@@ -60,6 +60,6 @@ services:
   main_job:
     <<: *helix
     profiles: [job]
-    command: [python3, tools/main_job.py, --out, /helix/out/main_job]
+    command: [main_job, --out, /helix/out/main_job]
     volumes:
       - ../out:/helix/out

@@ -12,6 +12,7 @@
 from __future__ import annotations
 
 import importlib.metadata
+import json
 import os
 import re
 import shutil
@@ -118,8 +119,12 @@ def test_compose_has_a_service_per_node_the_main_job_and_the_viewer_ports():
         assert services[name]["ipc"] == "service:rerun_bridge"
         assert "ports" not in services[name]
     job = services["main_job"]
-    assert job["command"][:2] == ["python3", "tools/main_job.py"]
-    assert (ROOT / job["command"][1]).is_file()
+    assert job["command"][0] == "main_job"  # bin/main_job (on PATH in the image): the entry point
+    assert (ROOT / "bin" / "main_job").resolve() == (ROOT / "bin" / "helix").resolve()
+    assert (
+        "main_job = helix_bringup.main_job:main"
+        in (ROOT / "helix_bringup" / "setup.py").read_text()
+    )
     assert job["profiles"] == ["job"]  # not started by `up` (it runs its own graph)
 
 
@@ -146,8 +151,13 @@ def test_dockerfile_base_copies_build_and_entrypoint():
     assert 'source "/opt/ros/$ROS_DISTRO/setup.bash"' in text
     assert "source /helix/ros2_ws/install/setup.bash" in text
     assert text.rstrip().endswith('exec "$@"')
-    assert "helix_graph.launch.py" in dict(instructions)["CMD"]
-    assert (ROOT / "helix_control" / "launch" / "helix_graph.launch.py").is_file()
+    assert json.loads(dict(instructions)["CMD"]) == [
+        "ros2",
+        "launch",
+        "helix_bringup",
+        "helix_graph.launch.py",
+    ]
+    assert (ROOT / "helix_bringup" / "launch" / "helix_graph.launch.py").is_file()
 
 
 def test_dockerignore_keeps_build_outputs_out_and_sources_in():
