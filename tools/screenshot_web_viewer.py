@@ -187,8 +187,7 @@ def start_server(args, web_port: int, grpc_port: int):
     else:
         out = Path(tempfile.mkdtemp(prefix="helix-screenshot-"))
         argv = [
-            sys.executable,
-            str(ROOT / "tools" / "main_job.py"),
+            str(ROOT / "bin" / "main_job"),
             "--serve",
             "--web-port",
             str(web_port),

@@ -370,6 +370,15 @@ class Job:
         self.spin_until(settled, self.timeout_s, "HOLD (the mission did not finish; --timeout)")
         self.show(force=True)
         self.printer.done()
+        # The pose HOLD answered may come after the state that says HOLD (other publisher).
+        hold_s = progress.hold.stamp_s
+        self.spin_until(
+            lambda: any(
+                p.stamp_s >= hold_s - 1e-9 for p in (progress.truths or progress.poses)[-3:]
+            ),
+            RECORDED_TIMEOUT_S,
+            "the pose that HOLD answered",
+        )
 
     def wait_recorded(self) -> None:
         """Until the bridge says HOLD is in the recording (its ``~/status``)."""
