@@ -41,6 +41,7 @@ from helix_bringup.graph import (
 from helix_bringup.summary import format_summary, graph_metrics
 from helix_bringup.supervisor import SignalLatch, StopTimeouts, Supervisor
 from helix_core.cli import Parser, UsageError, parse_overrides
+from helix_experiments.experiments import Setup
 
 DEFAULT_REAL_TIME_FACTOR = 1.0
 DEFAULT_TIMEOUT_S = 120.0
@@ -164,7 +165,7 @@ class Plan:
     goal_position_m: tuple[float, float, float]
     goal_approach: tuple[float, float, float]
     graph: GraphOptions
-    setup: object  # helix_experiments.experiments.Setup of the headless reference
+    setup: Setup  # the headless reference: the same case, law, mode and parameters
     out: Path
     domain_id: int
     is_fig6: bool
@@ -238,7 +239,7 @@ def make_plan(args) -> Plan:
         )
     except ValueError as error:
         raise UsageError(str(error)) from None
-    return Plan(position, approach, graph, setup, out, domain_id, is_fig6)  # type: ignore[arg-type]
+    return Plan(position, approach, graph, setup, out, domain_id, is_fig6)
 
 
 def start_graph(plan: Plan, supervisor: Supervisor) -> list:

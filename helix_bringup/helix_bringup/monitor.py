@@ -94,7 +94,7 @@ def _state_sample(msg: ControllerState) -> StateSample:
         float(msg.distance_m),
         float(msg.kp),
         float(msg.ki),
-        tuple(float(v) for v in msg.rates_hz),  # type: ignore[arg-type]
+        tuple(float(v) for v in msg.rates_hz),
         msg.fault_reason,
     )
 
@@ -140,7 +140,7 @@ class MainJobMonitor(Node):
         p = self.progress
         sample = _state_sample(msg)
         p.last_state = sample
-        if not p.running:
+        if not p.running or p.goal_stamp_s is None:
             return
         if sample.stage == Stage.FAULT and sample.fault_reason.startswith(_GOAL_REJECTED):
             p.rejected = sample.fault_reason

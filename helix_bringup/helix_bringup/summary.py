@@ -29,7 +29,7 @@ class StateSample:
     distance_m: float
     kp: float
     ki: float
-    rates_hz: tuple[float, float, float]
+    rates_hz: tuple[float, ...]
     fault_reason: str = ""
 
 

@@ -200,7 +200,7 @@ class SignalLatch:
 
     SIGNALS = (signal.SIGINT, signal.SIGTERM)
 
-    def __init__(self):
+    def __init__(self) -> None:
         self.signum: int | None = None
         self.count = 0
 
