@@ -25,6 +25,7 @@ import numpy as np
 import pytest
 from camera_headless import CAMERA_TUNING, FIG6_APPROACH, FIG6_POSITION_M
 
+from helix_bringup.graph import GraphOptions, graph_nodes, node_command
 from support.processes import Child, executable, running
 from support.ros import spin_until
 
@@ -60,10 +61,8 @@ APPROACH_TOLERANCE_RAD = 0.01
 HOLD, FAULT = 4, 5
 
 
-def _ros_args(*pairs, remaps=(), sim_time=True):
-    args = ["--ros-args", "-r", "__ns:=/helix"]
-    if sim_time:
-        args += ["-p", "use_sim_time:=true"]
+def _ros_args(*pairs, remaps=()):
+    args = ["--ros-args", "-r", "__ns:=/helix", "-p", "use_sim_time:=true"]
     for remap in remaps:
         args += ["-r", remap]
     for name, value in pairs:
@@ -72,23 +71,25 @@ def _ros_args(*pairs, remaps=(), sim_time=True):
 
 
 def _commands():
-    simulator = [
-        executable("helix_sim", "simulator"),
-        *_ros_args(  # it owns the clock
-            ("real_time_factor", REAL_TIME_FACTOR), ("tick_rate_hz", TICK_RATE_HZ), sim_time=False
-        ),
-    ]
+    """Simulator and controller from the graph spec (the camera tuning as the controller's
+    extra parameters, its pose remapped onto the camera), the camera stand-in beside them."""
+    options = GraphOptions(
+        real_time_factor=REAL_TIME_FACTOR,
+        extra={
+            "simulator": {"tick_rate_hz": TICK_RATE_HZ},  # it owns the clock
+            "controller": {**CAMERA_TUNING, "pose_timeout_s": POSE_TIMEOUT_S},
+        },
+    )
+    simulator, controller = graph_nodes(options)
     camera = [
         executable("helix_sim", "camera_standin"),
         *_ros_args(*CAMERA.items(), remaps=["pose_truth:=pose"]),
     ]
-    controller = [
-        executable("helix_control", "controller"),
-        *_ros_args(
-            *CAMERA_TUNING.items(), ("pose_timeout_s", POSE_TIMEOUT_S), remaps=["pose:=camera/pose"]
-        ),
-    ]
-    return simulator, camera, controller
+    return (
+        node_command(simulator),
+        camera,
+        node_command(controller, ("-r", "pose:=camera/pose")),
+    )
 
 
 class Recorder:
@@ -340,7 +341,7 @@ def test_fig6_mission_and_outage_behind_a_camera_like_localizer(ros_context, ros
             assert approach_error_rad < APPROACH_TOLERANCE_RAD, report
     finally:
         if goal_child is not None:
-            goal_child.close()
+            goal_child.stop()
         executor.shutdown()
         node.destroy_node()
         with capsys.disabled():
