@@ -1,6 +1,7 @@
 # Source this file (bash) for interactive use:   source env.sh
 # It activates the project venv, points ament at it (PyPI route), sources the ros2_ws overlay,
-# puts bin/ (the `helix` command) on PATH, and keeps DDS discovery on this machine.
+# puts bin/ on PATH (the `helix` command, and `experiment`, `open_loop`, `paper_figures`,
+# `sweep`, `main_job`: links to it), and keeps DDS discovery on this machine.
 # Build first with `make setup` (or `make test` / `make demo`, which set up on first use).
 
 HELIX_ROOT=$(cd "$(dirname "${BASH_SOURCE[0]}")" && pwd)
