@@ -26,7 +26,7 @@ from helix_bringup.graph import GraphOptions, graph_nodes  # noqa: E402
 from helix_bringup.monitor import missing_connections  # noqa: E402
 from helix_control.mission import Stage  # noqa: E402
 from helix_msgs.msg import ControllerState  # noqa: E402
-from helix_rerun.rerun_bridge_node import STATUS_QOS  # noqa: E402
+from helix_rerun.rerun_bridge_node import STATUS_QOS, recorder_qos  # noqa: E402
 from helix_ros.messages import stamp_to_s  # noqa: E402
 from helix_ros.qos import POSE_QOS, STATE_QOS  # noqa: E402
 from support.nodes_doc import SIM_YAML  # noqa: E402
@@ -129,7 +129,7 @@ def test_helix_executables_and_unknown_executable(ros_env):
 
 def test_helix_run_with_namespace_remap_and_parameter_file(ros_context, ros_env):
     probe = Probe(ros_context, namespace="robot2")
-    poses = probe.listen(PoseStamped, "pose", POSE_QOS)
+    poses = probe.listen(PoseStamped, "pose", recorder_qos(POSE_QOS))  # a late probe loses none
     command = [
         HELIX,
         "run",

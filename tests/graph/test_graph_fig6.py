@@ -9,6 +9,8 @@ Made to hold on a loaded machine by design, not by luck:
   graph's wall timeout (``LOCKSTEP_TIMEOUT_S``; the simulator's own default of 0.1 s was
   exceeded under load, and each late answer puts the loop one pose period further behind);
 - every deadline is a bound for a condition, never a measurement;
+- a DDS domain reserved across the machine (``support.domains``): another test run's
+  simulator in the same domain once fed this controller a pose stamped 0 s;
 - the probe records through deep reader queues (``recorder_qos``): a loaded test process is
   late, it does not lose states (a depth-10 queue once lost every ALIGN state).
 """
@@ -39,6 +41,7 @@ from helix_msgs.msg import ControllerState  # noqa: E402
 from helix_rerun.rerun_bridge_node import recorder_qos  # noqa: E402
 from helix_ros.messages import pose_from_msg, stamp_to_s  # noqa: E402
 from helix_ros.qos import POSE_QOS, STATE_QOS  # noqa: E402
+from support.domains import private_ros  # noqa: E402
 from support.probe import Probe, spinning  # noqa: E402
 from support.ros import spin_until  # noqa: E402
 
@@ -110,19 +113,27 @@ def check_fig6(returncode, output, logs, poses, states, wall_s) -> str:
     )
 
 
-def test_fig6_mission_reaches_hold_over_dds(ros_context, ros_env, tmp_path):
-    print("\n" + check_fig6(*fly_fig6(ros_context, ros_env, tmp_path)))
+@pytest.fixture
+def private(ros_context):
+    """A context and environment on a reserved domain (``support.domains``); ``ros_context``
+    only for its skip-or-fail when the build is missing."""
+    with private_ros() as (context, env):
+        yield context, env
+
+
+def test_fig6_mission_reaches_hold_over_dds(private, tmp_path):
+    print("\n" + check_fig6(*fly_fig6(*private, tmp_path)))
 
 
 @pytest.mark.load
-def test_fig6_mission_reaches_hold_beside_two_cpu_hogs(ros_context, ros_env, tmp_path):
+def test_fig6_mission_reaches_hold_beside_two_cpu_hogs(private, tmp_path):
     hogs = [
         subprocess.Popen([sys.executable, "-c", "while True: pass"], start_new_session=True)
         for _ in range(HOGS)
     ]
     try:
         for run in range(LOAD_RUNS):
-            result = fly_fig6(ros_context, ros_env, tmp_path / f"run{run}")
+            result = fly_fig6(*private, tmp_path / f"run{run}")
             print(f"\nrun {run + 1}/{LOAD_RUNS} beside {HOGS} CPU hogs: {check_fig6(*result)}")
     finally:
         for hog in hogs:

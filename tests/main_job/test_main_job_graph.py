@@ -27,6 +27,7 @@ import numpy as np
 import pytest
 from bridge.rrd_contents import read_recording  # tests/bridge/rrd_contents.py
 
+from support.domains import reserved_domains
 from support.signals import SIGNAL_PATTERNS, TRIALS, gone, run_trials, send
 
 pytestmark = [pytest.mark.ros, pytest.mark.graph]
@@ -59,12 +60,13 @@ def _pids(output: str) -> dict:
     return {name: int(pid) for name, pid in re.findall(r"(\w+) (\d+)", line.split(";")[0])}
 
 
-def test_main_job_flies_fig6_like_the_headless_experiment(ros_env, ros_domain_id, tmp_path):
+def test_main_job_flies_fig6_like_the_headless_experiment(ros_env, tmp_path):
     out = tmp_path / "main_job"
-    result = _run_main_job(
-        ["--out", str(out), "--domain-id", str(ros_domain_id), "--timeout", "90", "--no-headless"],
-        ros_env,
-    )
+    with reserved_domains(1) as [domain]:  # support.domains: no other run shares it
+        result = _run_main_job(
+            ["--out", str(out), "--domain-id", str(domain), "--timeout", "90", "--no-headless"],
+            ros_env,
+        )
     assert result.returncode == 0, result.stdout[-3000:] + result.stderr[-3000:]
     # live progress without a TTY: one line per second, with stage, distance, heading error
     progress = [line for line in result.stdout.splitlines() if "s wall |" in line]

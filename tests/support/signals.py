@@ -13,6 +13,8 @@ import time
 from concurrent.futures import ThreadPoolExecutor
 from pathlib import Path
 
+from support.domains import reserved_domains
+
 #: target (the process, or its whole group as `timeout -s INT` signals it) and the signals.
 SIGNAL_PATTERNS = {
     "int": ("pid", (signal.SIGINT,)),
@@ -25,20 +27,12 @@ TRIALS = 10
 PARALLEL_TRIALS = 4
 
 
-def trial_domains(count: int) -> list[int]:
-    """Domain ids of the trials: 201..232, away from the tests' 1..100 and the main job's."""
-    first = os.getpid() * 7
-    return [201 + (first + k) % 32 for k in range(count)]
-
-
 def run_trials(trial, patterns: dict, trials: int, tmp_path: Path) -> dict[str, str]:
     """``trial(domain_id, folder, target, signals)`` for each pattern ``trials`` times, a few
-    at once (each in a DDS domain of its own); the failures by name."""
+    at once, each in a reserved DDS domain of its own (:mod:`support.domains`); the failures
+    by name."""
     jobs = [(name, k) for name in patterns for k in range(trials)]
-    domains = trial_domains(PARALLEL_TRIALS)
-    free = queue.Queue()
-    for domain in domains:
-        free.put(domain)
+    free: queue.Queue[int] = queue.Queue()
 
     def one(job):
         name, k = job
@@ -48,7 +42,9 @@ def run_trials(trial, patterns: dict, trials: int, tmp_path: Path) -> dict[str, 
         finally:
             free.put(domain)
 
-    with ThreadPoolExecutor(PARALLEL_TRIALS) as pool:
+    with reserved_domains(PARALLEL_TRIALS) as domains, ThreadPoolExecutor(PARALLEL_TRIALS) as pool:
+        for domain in domains:
+            free.put(domain)
         results = dict(pool.map(one, jobs))
     return {name: problem for name, problem in results.items() if problem}
 
