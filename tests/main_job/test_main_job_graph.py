@@ -172,6 +172,24 @@ def test_main_job_stops_everything_on_once_or_repeated_signals(ros_context, tmp_
     assert not failures, "\n\n".join(f"{k}: {v}" for k, v in failures.items())
 
 
+@pytest.mark.parametrize(
+    "args, message",
+    [
+        (["--real-time-factor", "0"], "--real-time-factor must be a finite number > 0"),
+        (["--timeout", "nan"], "--timeout must be a finite number > 0"),
+        (["--domain-id", "500"], "--domain-id must be in 0..232"),
+        (["--approach", "0", "0", "0"], "--approach must be non-zero"),
+        (["--web-port", "0"], "--web-port must be a TCP port"),
+        (["--param", "law=p"], "use --law"),
+        (["--lawless"], "unrecognized arguments"),
+    ],
+)
+def test_main_job_bad_options_exit_2_before_anything_starts(ros_env, args, message):
+    result = _run_main_job(args, ros_env, timeout_s=60)
+    assert result.returncode == 2 and message in result.stderr, result.stderr
+    assert "processes:" not in result.stdout and "Traceback" not in result.stderr
+
+
 def test_main_job_fails_with_the_reason(ros_env, ros_domain_id, tmp_path):
     result = _run_main_job(["--param", "no_such_parameter=1"], ros_env, timeout_s=60)
     assert result.returncode == 2 and "no_such_parameter" in result.stderr
