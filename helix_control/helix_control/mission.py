@@ -33,14 +33,17 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from helix_control.estimator import EstimatorParams, PoseEstimator
 from helix_control.fuzzy import IMPLICATIONS, FuzzySpec, GainSurface
 from helix_control.geometry import heading_error_unchecked, helix_errors_unchecked
 from helix_control.laws import FuzzyPILaw, PILaw, PLaw, SwitchedLaw, saturate_about
+from helix_core.kinematics import PlantParams
 from helix_core.rotations import quat_to_axes
 from helix_core.validation import finite_vector
 
 LAWS = ("p", "pi", "fuzzy_pi", "proposed")
 MODES = ("paper", "steer")
+ESTIMATORS = ("kalman", "none")
 
 
 class Stage(enum.IntEnum):
@@ -129,6 +132,12 @@ class MissionParams:
     antiwindup_time_s: float = 0.1
     switch_angle_rad: float = math.radians(6.0)
     switch_hysteresis_rad: float = math.radians(0.5)
+    estimator: str = "kalman"
+    estimator_position_noise_m: float = 2.0e-6
+    estimator_angle_noise_rad: float = 2.0e-3
+    estimator_model_uncertainty: float = 0.25
+    estimator_latency_s: float = 0.0
+    estimator_pose_rate_hz: float = 0.0
 
     def __post_init__(self) -> None:
         for spec in MISSION_PARAMETERS:
@@ -161,6 +170,17 @@ class MissionParams:
                 "realign_angle_rad must exceed align_threshold_rad, or SWIM and "
                 "ALIGN would hand over to each other at once"
             )
+
+    @property
+    def estimator_params(self) -> EstimatorParams:
+        """The estimator these parameters select (``estimator != "none"``)."""
+        return EstimatorParams(
+            position_noise_m=self.estimator_position_noise_m,
+            angle_noise_rad=self.estimator_angle_noise_rad,
+            model_uncertainty=self.estimator_model_uncertainty,
+            latency_s=self.estimator_latency_s,
+            pose_rate_hz=self.estimator_pose_rate_hz,
+        )
 
     @property
     def fuzzy_spec(self) -> FuzzySpec:
@@ -277,6 +297,46 @@ MISSION_PARAMETERS: tuple[MissionParamSpec, ...] = (
         bounds=(0.0, _HALF_PI),
         low_inclusive=True,
     ),
+    _spec(
+        "estimator",
+        "",
+        "pose estimator in front of the laws: kalman (latency compensation and filtering with "
+        "the nominal model) or none (use each pose as it comes)",
+        choices=ESTIMATORS,
+    ),
+    _spec(
+        "estimator_position_noise_m",
+        "m",
+        "estimator: assumed position noise std of the sensor, per axis",
+        bounds=(0.0, 1.0),
+    ),
+    _spec(
+        "estimator_angle_noise_rad",
+        "rad",
+        "estimator: assumed angle noise std of the sensor, per axis",
+        bounds=(0.0, 1.0),
+    ),
+    _spec(
+        "estimator_model_uncertainty",
+        "",
+        "estimator: relative error of the nominal model (C1..C4) per unit of commanded motion",
+        bounds=(0.0, 10.0),
+        low_inclusive=True,
+    ),
+    _spec(
+        "estimator_latency_s",
+        "s",
+        "estimator: fixed sensor latency (0 = measure it from the pose stamps)",
+        bounds=(0.0, 10.0),
+        low_inclusive=True,
+    ),
+    _spec(
+        "estimator_pose_rate_hz",
+        "Hz",
+        "estimator: fixed pose rate (0 = measure it from the pose stamps)",
+        bounds=(0.0, 10000.0),
+        low_inclusive=True,
+    ),
 )
 
 _SPECS = {spec.name: spec for spec in MISSION_PARAMETERS}
@@ -337,6 +397,13 @@ class MissionOutput:
     kp, ki : float
         Gains in use [Hz], [Hz/s]; 0 when the law has none.
     fault_reason : str
+    latency_s : float
+        Estimated sensor latency [s] (0 without the estimator).
+    pose_rate_hz : float
+        Estimated pose rate [Hz] (0 without the estimator, or before two poses).
+    innovation_m, innovation_rad : float
+        Size of the estimator's last correction (measured minus predicted) in position [m]
+        and orientation [rad]; 0 without the estimator.
     """
 
     rates_hz: np.ndarray
@@ -349,6 +416,10 @@ class MissionOutput:
     kp: float = 0.0
     ki: float = 0.0
     fault_reason: str = ""
+    latency_s: float = 0.0
+    pose_rate_hz: float = 0.0
+    innovation_m: float = 0.0
+    innovation_rad: float = 0.0
 
 
 def build_law(params: MissionParams):
@@ -388,16 +459,33 @@ class Mission:
     Parameters
     ----------
     params : MissionParams
+    plant : PlantParams, optional
+        The nominal model the estimator predicts with (default ``PlantParams()``: the paper's
+        C1..C4).
     """
 
-    def __init__(self, params: MissionParams = MissionParams()):
+    def __init__(self, params: MissionParams = MissionParams(), plant: PlantParams | None = None):
         if not isinstance(params, MissionParams):
             raise ValueError("params must be a MissionParams")
+        self._plant = PlantParams() if plant is None else plant
         self._params = params
         self._law = build_law(params)
+        self._estimator = self._build_estimator()
         self.stage = Stage.IDLE
         self.goal: Goal | None = None
         self._last_time_s: float | None = None
+        self._last_now_s: float | None = None
+        self._estimate_figures = (0.0, 0.0, 0.0, 0.0)
+
+    def _build_estimator(self) -> PoseEstimator | None:
+        if self._params.estimator == "none":
+            return None
+        return PoseEstimator(self._plant, self._params.estimator_params)
+
+    @property
+    def estimator(self) -> PoseEstimator | None:
+        """The pose estimator in front of the laws (None with ``estimator=none``)."""
+        return self._estimator
 
     # -- configuration -------------------------------------------------------------------
 
@@ -412,8 +500,14 @@ class Mission:
         """
         if not isinstance(params, MissionParams):
             raise ValueError("params must be a MissionParams")
+        estimator_changed = (params.estimator, params.estimator_params) != (
+            self._params.estimator,
+            self._params.estimator_params,
+        )
         self._params = params
         self._law = build_law(params)
+        if estimator_changed:
+            self._estimator = self._build_estimator()
 
     def set_goal(self, goal: Goal) -> None:
         """Start (or restart) a mission toward ``goal`` from ALIGN; integrators reset."""
@@ -426,10 +520,17 @@ class Mission:
         """Drop the goal and go IDLE (zero rates)."""
         self.goal = None
         self._enter(Stage.IDLE)
+        self._command_zero()
+
+    def _command_zero(self) -> None:
+        """Tell the estimator the helices stop (from the last time rates were commanded)."""
+        if self._estimator is not None and self._last_now_s is not None:
+            self._estimator.command(self._last_now_s, (0.0, 0.0, 0.0))
 
     def fault(self, reason: str) -> MissionOutput:
         """Go to FAULT with ``reason`` and return the zero-rate output."""
         self._enter(Stage.FAULT)
+        self._command_zero()
         return MissionOutput(
             rates_hz=_ZERO3.copy(),
             stage=Stage.FAULT,
@@ -451,17 +552,25 @@ class Mission:
             goal.angle_tolerance_rad or params.angle_tolerance_rad,
         )
 
-    def update(self, t_s: float, position_m, orientation_xyzw) -> MissionOutput:
+    def update(
+        self, t_s: float, position_m, orientation_xyzw, now_s: float | None = None
+    ) -> MissionOutput:
         """One control step from a pose measured at ``t_s``.
 
         Parameters
         ----------
         t_s : float
-            Measurement time [s]; must increase strictly from call to call.
+            Time the pose was true (its stamp) [s]. Without the estimator it must increase
+            strictly from call to call; with it, an older or repeated stamp is ignored by the
+            estimator (the prediction of the newer state is used).
         position_m : array_like, shape (3,)
             Body centre, world frame [m].
         orientation_xyzw : array_like, shape (4,)
             World-from-body quaternion (normalised here).
+        now_s : float, optional
+            Time the rates returned will act from [s], on the clock of ``t_s`` (the
+            controller's clock at receipt); must not decrease. The estimator predicts the pose
+            to it. Default: ``t_s + estimator_latency_s``.
 
         Returns
         -------
@@ -490,11 +599,43 @@ class Mission:
         norm = math.sqrt(qx * qx + qy * qy + qz * qz + qw * qw)
         if norm < 1e-9:
             return self.fault("orientation quaternion has zero norm")
-        last = self._last_time_s
-        self._last_time_s = t
-        if last is not None and t <= last:
-            return self.fault(f"time stamp not increasing: {t!r} after {last!r}")
-        dt_s = 0.0 if last is None else t - last
+        estimator = self._estimator
+        if estimator is None:
+            last = self._last_time_s
+            self._last_time_s = t
+            if last is not None and t <= last:
+                return self.fault(f"time stamp not increasing: {t!r} after {last!r}")
+            dt_s = 0.0 if last is None else t - last
+        else:
+            now = t + self._params.estimator_latency_s if now_s is None else float(now_s)
+            if not math.isfinite(now) or now < t:
+                return self.fault(f"time now {now!r} is not finite or before the stamp {t!r}")
+            last = self._last_now_s
+            if last is not None and now < last:
+                return self.fault(f"time now not increasing: {now!r} after {last!r}")
+            self._last_now_s = now
+            dt_s = 0.0 if last is None else now - last
+            inverse = 1.0 / norm
+            estimate = estimator.update(
+                t, (px, py, pz), (qx * inverse, qy * inverse, qz * inverse, qw * inverse), now
+            )
+            (px, py, pz), (qx, qy, qz, qw) = estimate.position_m, estimate.orientation_xyzw
+            norm = 1.0
+            self._estimate_figures = (
+                estimate.latency_s,
+                estimate.pose_rate_hz,
+                estimate.innovation_m,
+                estimate.innovation_rad,
+            )
+            output = self._stage_output(dt_s, (px, py, pz), (qx, qy, qz, qw), norm)
+            estimator.command(now, output.rates_hz.tolist())
+            return output
+        return self._stage_output(dt_s, (px, py, pz), (qx, qy, qz, qw), norm)
+
+    def _stage_output(self, dt_s: float, position: tuple, quaternion: tuple, norm: float):
+        """The stage machine's output for a checked pose (``quaternion / norm`` is unit)."""
+        px, py, pz = position
+        qx, qy, qz, qw = quaternion
         if self.stage == Stage.FAULT:
             self._enter(Stage.ALIGN if self.goal is not None else Stage.IDLE)
         if self.goal is None:
@@ -591,4 +732,8 @@ class Mission:
             errors=np.asarray(errors, dtype=float),
             kp=float(gains[0]),
             ki=float(gains[1]),
+            latency_s=self._estimate_figures[0],
+            pose_rate_hz=self._estimate_figures[1],
+            innovation_m=self._estimate_figures[2],
+            innovation_rad=self._estimate_figures[3],
         )

@@ -38,7 +38,6 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from helix_core.rotations import quat_from_rotvec, quat_multiply, quat_rotate
 from helix_core.validation import check_number
 
 _HALF_SQRT3 = math.sqrt(3.0) / 2.0
@@ -135,16 +134,8 @@ def body_twist(rates_hz, plant: PlantParams) -> tuple[np.ndarray, np.ndarray]:
     ``(C1 sum(w), 0, 0)``; rates are used as given (no limit applied here).
     """
     w1, w2, w3 = rates_hz
-    rate_sum = w1 + w2 + w3
-    velocity = np.array([plant.c1_m_per_s_per_hz * rate_sum, 0.0, 0.0])
-    omega = np.array(
-        [
-            plant.c2 * rate_sum,
-            plant.c3 * (2.0 * w1 - w2 - w3),
-            plant.yaw_sign * plant.c4 * (w2 - w3),
-        ]
-    )
-    return velocity, omega
+    velocity, omega = body_twist_floats(float(w1), float(w2), float(w3), plant)
+    return np.array(velocity), np.array(omega)
 
 
 def twist_displacement(velocity_body_mps, omega_body_radps, dt_s: float) -> np.ndarray:
@@ -159,8 +150,19 @@ def twist_displacement(velocity_body_mps, omega_body_radps, dt_s: float) -> np.n
 
     with ``t = |w| dt``; the two coefficients use their Taylor series for small ``t``.
     """
-    vx, vy, vz = np.asarray(velocity_body_mps, dtype=float).tolist()
-    wx, wy, wz = np.asarray(omega_body_radps, dtype=float).tolist()
+    return np.array(
+        _twist_displacement(
+            tuple(np.asarray(velocity_body_mps, dtype=float).tolist()),
+            tuple(np.asarray(omega_body_radps, dtype=float).tolist()),
+            dt_s,
+        )
+    )
+
+
+def _twist_displacement(velocity, omega, dt_s: float) -> tuple[float, float, float]:
+    """:func:`twist_displacement` on float tuples."""
+    vx, vy, vz = velocity
+    wx, wy, wz = omega
     theta2 = (wx * wx + wy * wy + wz * wz) * dt_s * dt_s
     if theta2 < 1e-4:
         first = dt_s * dt_s * (0.5 - theta2 / 24.0 + theta2 * theta2 / 720.0)
@@ -171,12 +173,10 @@ def twist_displacement(velocity_body_mps, omega_body_radps, dt_s: float) -> np.n
         second = dt_s**3 * (theta - math.sin(theta)) / (theta2 * theta)
     cx, cy, cz = wy * vz - wz * vy, wz * vx - wx * vz, wx * vy - wy * vx
     ccx, ccy, ccz = wy * cz - wz * cy, wz * cx - wx * cz, wx * cy - wy * cx
-    return np.array(
-        [
-            dt_s * vx + first * cx + second * ccx,
-            dt_s * vy + first * cy + second * ccy,
-            dt_s * vz + first * cz + second * ccz,
-        ]
+    return (
+        dt_s * vx + first * cx + second * ccx,
+        dt_s * vy + first * cy + second * ccy,
+        dt_s * vz + first * cz + second * ccz,
     )
 
 
@@ -202,14 +202,60 @@ def rigid_step(
         The pose after ``dt_s``: ``q * exp(omega dt)`` (renormalised) and the position moved by
         :func:`twist_displacement` turned into the world frame.
     """
-    omega = np.asarray(omega_body_radps, dtype=float)
-    displacement = quat_rotate(orientation_xyzw, twist_displacement(velocity_body_mps, omega, dt_s))
-    position = np.asarray(position_m, dtype=float) + displacement
-    # Python floats multiply faster than numpy scalars.
-    orientation = quat_multiply(
-        np.asarray(orientation_xyzw, dtype=float).tolist(), quat_from_rotvec(omega * dt_s).tolist()
+    position, orientation = rigid_step_floats(
+        tuple(np.asarray(position_m, dtype=float).tolist()),
+        tuple(np.asarray(orientation_xyzw, dtype=float).tolist()),
+        tuple(np.asarray(velocity_body_mps, dtype=float).tolist()),
+        tuple(np.asarray(omega_body_radps, dtype=float).tolist()),
+        dt_s,
     )
-    return position, orientation / math.sqrt(float(orientation @ orientation))
+    return np.array(position), np.array(orientation)
+
+
+def rigid_step_floats(
+    position_m: tuple,
+    orientation_xyzw: tuple,
+    velocity_body_mps: tuple,
+    omega_body_radps: tuple,
+    dt_s: float,
+) -> tuple[tuple[float, float, float], tuple[float, float, float, float]]:
+    """:func:`rigid_step` on float tuples: the one exact kinematics, for the per-step paths
+    (the plant, the headless runner, the controller's estimator) where array calls cost more
+    than the arithmetic."""
+    x, y, z, w = orientation_xyzw
+    dx, dy, dz = _twist_displacement(velocity_body_mps, omega_body_radps, dt_s)
+    # World displacement R(q) d: d + w t + u x t with u = (x, y, z) and t = 2 u x d.
+    tx, ty, tz = 2.0 * (y * dz - z * dy), 2.0 * (z * dx - x * dz), 2.0 * (x * dy - y * dx)
+    px, py, pz = position_m
+    position = (
+        px + dx + w * tx + y * tz - z * ty,
+        py + dy + w * ty + z * tx - x * tz,
+        pz + dz + w * tz + x * ty - y * tx,
+    )
+    # q * exp(omega dt): the exponential map with sin(half)/angle's series near zero.
+    ox, oy, oz = (c * dt_s for c in omega_body_radps)
+    angle = math.sqrt(ox * ox + oy * oy + oz * oz)
+    half = 0.5 * angle
+    scale = math.sin(half) / angle if angle > 1e-8 else 0.5 - angle * angle / 48.0
+    bx, by, bz, bw = ox * scale, oy * scale, oz * scale, math.cos(half)
+    qx = w * bx + x * bw + y * bz - z * by
+    qy = w * by - x * bz + y * bw + z * bx
+    qz = w * bz + x * by - y * bx + z * bw
+    qw = w * bw - x * bx - y * by - z * bz
+    norm = math.sqrt(qx * qx + qy * qy + qz * qz + qw * qw)
+    return position, (qx / norm, qy / norm, qz / norm, qw / norm)
+
+
+def body_twist_floats(
+    w1: float, w2: float, w3: float, plant: PlantParams
+) -> tuple[tuple[float, float, float], tuple[float, float, float]]:
+    """:func:`body_twist` of the rates ``w1, w2, w3`` [Hz] as float tuples."""
+    rate_sum = w1 + w2 + w3
+    return (plant.c1_m_per_s_per_hz * rate_sum, 0.0, 0.0), (
+        plant.c2 * rate_sum,
+        plant.c3 * (2.0 * w1 - w2 - w3),
+        plant.yaw_sign * plant.c4 * (w2 - w3),
+    )
 
 
 def approach_vector(pitch_rad: float, yaw_rad: float) -> np.ndarray:

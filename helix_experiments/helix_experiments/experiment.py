@@ -27,7 +27,6 @@ from helix_core.cli import Parser, UsageError, parse_overrides
 from helix_experiments.experiments import (
     CASE_NAMES,
     CASES,
-    CONTROL_PERIOD_S,
     resolve,
     resolve_random,
     run_random,
@@ -82,9 +81,9 @@ def _build_parser() -> argparse.ArgumentParser:
     parser.add_argument(
         "--dt",
         type=float,
-        default=CONTROL_PERIOD_S,
         metavar="S",
-        help=f"control period [s] (default {CONTROL_PERIOD_S})",
+        help="sensor frame period [s] = 1 / pose_rate_hz (the controller answers every "
+        "frame; default: pose_rate_hz, 100 Hz; --param pose_rate_hz wins)",
     )
     parser.add_argument("--count", type=int, default=500, help="random: number of runs")
     parser.add_argument("--seed", type=int, default=0, help="random: seed of the orientations")
@@ -121,14 +120,9 @@ def run(args) -> dict:
     if args.case == "random":
         if args.count <= 0:
             raise UsageError("--count must be positive")
-        params, sim = resolve_random(args.law, args.mode, overrides)
+        params, sim = resolve_random(args.law, args.mode, overrides, dt_s=args.dt)
         result = run_random(
-            params,
-            sim,
-            count=args.count,
-            seed=args.seed,
-            duration_s=args.duration or 20.0,
-            dt_s=args.dt,
+            params, sim, count=args.count, seed=args.seed, duration_s=args.duration or 20.0
         )
     else:
         setup = resolve(args.case, args.law, args.mode, overrides, dt_s=args.dt)

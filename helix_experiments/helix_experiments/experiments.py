@@ -1,8 +1,10 @@
 """Headless closed-loop experiments: the paper's cases, a runner and the metrics.
 
 The plant (:class:`helix_sim.plant.Plant`) is driven by the real controller core
-(:mod:`helix_control`) at a fixed control period: each step the plant's pose measurement
-goes into the controller and the rates it returns are held for one period.
+(:mod:`helix_control`) through the one closed loop, :func:`helix_experiments.closed_loop.
+run_closed_loop`: the plant's sensor (``SimConfig.sensor``: frame rate, latency, jitter,
+drops, noise) delivers frames, the controller answers each one, and its rates act from the
+delivery until the next answer.
 
 - *Rotation* cases (Figs. 3-5, ``random``) run one orientation law directly (no mission): a
   pure rotation of body +X onto the target approach vector, for a fixed duration, so steady
@@ -16,22 +18,36 @@ from __future__ import annotations
 
 import math
 from collections.abc import Mapping
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 
 import numpy as np
 
-from helix_control.geometry import heading_error_rad, helix_errors
-from helix_control.mission import (
-    Goal,
-    Mission,
-    MissionParams,
-    Stage,
-    build_law,
-    mission_params_from_overrides,
+from helix_control.mission import Goal, MissionParams, Stage, mission_params_from_overrides
+from helix_core.rotations import matrix_from_x_axis, matrix_to_quat
+from helix_experiments.closed_loop import (
+    MissionController,
+    RotationController,
+    Trace,
+    run_closed_loop,
 )
-from helix_core.rotations import matrix_from_x_axis, matrix_to_quat, quat_to_matrix
 from helix_sim.params import SimConfig, config_from_overrides
 from helix_sim.plant import Plant
+
+__all__ = [
+    "CASE_NAMES",
+    "CASES",
+    "Case",
+    "Setup",
+    "Trace",
+    "resolve",
+    "resolve_random",
+    "run_mission",
+    "run_random",
+    "run_rotation",
+    "run_setup",
+    "split_overrides",
+    "trace_metrics",
+]
 
 CONTROL_PERIOD_S = 0.01
 RISE_FRACTION = 0.1
@@ -132,43 +148,6 @@ CASES: dict[str, Case] = {
 CASE_NAMES = tuple(CASES) + ("random",)
 
 
-@dataclass
-class Trace:
-    """What a run recorded, one row per control step (before the step is applied).
-
-    ``heading_error_rad`` is toward the controller's current target (goal direction in
-    ALIGN/SWIM, approach otherwise); ``approach_error_rad`` always toward the approach.
-    """
-
-    time_s: list = field(default_factory=list)
-    position_m: list = field(default_factory=list)
-    approach: list = field(default_factory=list)
-    rates_hz: list = field(default_factory=list)
-    heading_error_rad: list = field(default_factory=list)
-    approach_error_rad: list = field(default_factory=list)
-    kp: list = field(default_factory=list)
-    ki: list = field(default_factory=list)
-    stage: list = field(default_factory=list)
-    law: list = field(default_factory=list)
-
-    def arrays(self) -> dict[str, np.ndarray]:
-        """The numeric columns as numpy arrays."""
-        return {
-            name: np.asarray(getattr(self, name), dtype=float)
-            for name in (
-                "time_s",
-                "position_m",
-                "approach",
-                "rates_hz",
-                "heading_error_rad",
-                "approach_error_rad",
-                "kp",
-                "ki",
-                "stage",
-            )
-        }
-
-
 def _start_quaternion(approach) -> np.ndarray:
     return matrix_to_quat(matrix_from_x_axis(approach))
 
@@ -179,50 +158,18 @@ def run_rotation(
     start_orientation_xyzw,
     target_approach,
     duration_s: float,
-    dt_s: float = CONTROL_PERIOD_S,
     stop_band_rad: float | None = None,
     stop_hold_s: float = 2.0,
 ) -> Trace:
-    """Pure rotation under ``law_params.law`` toward ``target_approach`` for ``duration_s``.
+    """Pure rotation under ``law_params.law`` toward ``target_approach`` for ``duration_s``,
+    behind the sensor of ``sim.sensor`` (:func:`run_closed_loop`).
 
-    If ``stop_band_rad`` is given the run ends early once the heading error has stayed
+    If ``stop_band_rad`` is given the run ends early once the true heading error has stayed
     below it for ``stop_hold_s``.
     """
-    law = build_law(law_params)
     plant = Plant(sim, initial_orientation_xyzw=start_orientation_xyzw)
-    target = np.asarray(target_approach, dtype=float)
-    target = target / np.linalg.norm(target)
-    trace = Trace()
-    steps = int(round(duration_s / dt_s))
-    below_since = None
-    for k in range(steps + 1):
-        measurement = plant.measure()
-        rotation = quat_to_matrix(measurement.orientation_xyzw)
-        errors = helix_errors(rotation, target)
-        rates = law.update(errors, dt_s if k else 0.0)
-        true_rotation = plant.rotation
-        error = heading_error_rad(true_rotation, target)
-        kp, ki = law.gains
-        trace.time_s.append(plant.time_s)
-        trace.position_m.append(plant.position_m)
-        trace.approach.append(true_rotation[:, 0])
-        trace.rates_hz.append(rates)
-        trace.heading_error_rad.append(error)
-        trace.approach_error_rad.append(error)
-        trace.kp.append(kp)
-        trace.ki.append(ki)
-        trace.stage.append(int(Stage.ORIENT))
-        trace.law.append(law.active)
-        if stop_band_rad is not None:
-            if error < stop_band_rad:
-                below_since = plant.time_s if below_since is None else below_since
-                if plant.time_s - below_since >= stop_hold_s:
-                    break
-            else:
-                below_since = None
-        if k < steps:
-            plant.step(rates, dt_s)
-    return trace
+    controller = RotationController(law_params, target_approach, sim.plant)
+    return run_closed_loop(plant, controller, duration_s, None, stop_band_rad, stop_hold_s)
 
 
 def run_mission(
@@ -231,32 +178,11 @@ def run_mission(
     start_orientation_xyzw,
     goal: Goal,
     duration_s: float,
-    dt_s: float = CONTROL_PERIOD_S,
 ) -> Trace:
-    """The staged mission from the origin until HOLD (or ``duration_s``)."""
-    mission = Mission(params)
+    """The staged mission from the origin until HOLD (or ``duration_s``), behind the sensor
+    of ``sim.sensor`` (:func:`run_closed_loop`)."""
     plant = Plant(sim, initial_orientation_xyzw=start_orientation_xyzw)
-    mission.set_goal(goal)
-    trace = Trace()
-    steps = int(round(duration_s / dt_s))
-    for k in range(steps + 1):
-        measurement = plant.measure()
-        out = mission.update(plant.time_s, measurement.position_m, measurement.orientation_xyzw)
-        true_rotation = plant.rotation
-        trace.time_s.append(plant.time_s)
-        trace.position_m.append(plant.position_m)
-        trace.approach.append(true_rotation[:, 0])
-        trace.rates_hz.append(out.rates_hz)
-        trace.heading_error_rad.append(out.heading_error_rad)
-        trace.approach_error_rad.append(heading_error_rad(true_rotation, goal.approach))
-        trace.kp.append(out.kp)
-        trace.ki.append(out.ki)
-        trace.stage.append(int(out.stage))
-        trace.law.append(out.law)
-        if out.stage in (Stage.HOLD, Stage.FAULT) or k == steps:
-            break
-        plant.step(out.rates_hz, dt_s)
-    return trace
+    return run_closed_loop(plant, MissionController(params, goal), duration_s)
 
 
 def _first_time_at_or_below(t: np.ndarray, x: np.ndarray, level: float):
@@ -401,7 +327,20 @@ class Setup:
     case: Case
     params: MissionParams
     sim: SimConfig
-    dt_s: float = CONTROL_PERIOD_S
+
+    @property
+    def dt_s(self) -> float:
+        """The sensor's frame period [s] (the controller answers every frame)."""
+        return self.sim.sensor.period_s
+
+
+def _sensor_overrides(sim_over: dict, dt_s: float | None) -> dict:
+    """``dt_s`` as ``pose_rate_hz = 1 / dt_s`` unless ``pose_rate_hz`` is overridden."""
+    if dt_s is None or "pose_rate_hz" in sim_over:
+        return sim_over
+    if not (isinstance(dt_s, (int, float)) and math.isfinite(dt_s) and dt_s > 0):
+        raise ValueError(f"dt_s must be a positive number, got {dt_s!r}")
+    return {**sim_over, "pose_rate_hz": 1.0 / dt_s}
 
 
 def resolve(
@@ -409,21 +348,25 @@ def resolve(
     law: str | None = None,
     mode: str | None = None,
     overrides: Mapping[str, object] | None = None,
-    dt_s: float = CONTROL_PERIOD_S,
+    dt_s: float | None = None,
 ) -> Setup:
-    """Case defaults, then ``--law``/``--mode``, then ``--param`` overrides."""
+    """Case defaults, then ``--law``/``--mode``, then ``--param`` overrides.
+
+    ``dt_s`` [s] is the sensor's frame period (``--dt``): it sets ``pose_rate_hz = 1 /
+    dt_s`` unless ``pose_rate_hz`` is among the overrides (which then wins); None keeps the
+    sensor default (100 Hz).
+    """
     if case_name not in CASES:
         raise ValueError(f"unknown case {case_name!r}; known: {', '.join(CASE_NAMES)}")
     case = CASES[case_name]
     sim_over, mission_over = split_overrides(dict(overrides or {}))
+    sim_over = _sensor_overrides(sim_over, dt_s)
     sim = config_from_overrides({**dict(case.sim_overrides), **sim_over})
     base = {"law": law or case.law}
     if mode is not None:
         base["mode"] = mode
     params = mission_params_from_overrides({**base, **mission_over})
-    if not (math.isfinite(dt_s) and dt_s > 0):
-        raise ValueError(f"dt_s must be a positive number, got {dt_s!r}")
-    return Setup(case, params, sim, dt_s)
+    return Setup(case, params, sim)
 
 
 def run_setup(setup: Setup, duration_s: float | None = None) -> tuple[Trace, dict]:
@@ -433,14 +376,12 @@ def run_setup(setup: Setup, duration_s: float | None = None) -> tuple[Trace, dic
     q0 = _start_quaternion(case.start_approach)
     if case.kind == "mission":
         goal = Goal(np.array(case.goal_position_m), np.array(case.target_approach))
-        trace = run_mission(setup.params, setup.sim, q0, goal, duration, setup.dt_s)
+        trace = run_mission(setup.params, setup.sim, q0, goal, duration)
         metrics = trace_metrics(
             trace, case.target_approach, case.goal_position_m, setup.params.angle_tolerance_rad
         )
     else:
-        trace = run_rotation(
-            setup.params, setup.sim, q0, case.target_approach, duration, setup.dt_s
-        )
+        trace = run_rotation(setup.params, setup.sim, q0, case.target_approach, duration)
         metrics = trace_metrics(
             trace, case.target_approach, (0.0, 0.0, 0.0), setup.params.angle_tolerance_rad
         )
@@ -478,7 +419,6 @@ def run_random(
     count: int = 500,
     seed: int = 0,
     duration_s: float = 20.0,
-    dt_s: float = CONTROL_PERIOD_S,
     progress=None,
 ) -> dict[str, object]:
     """``count`` pure rotations between random orientations (random roll too).
@@ -499,7 +439,7 @@ def run_random(
     pairs = random_orientations(count, seed)
     for index, (q0, target) in enumerate(pairs):
         trace = run_rotation(
-            params, sim, q0, target, duration_s, dt_s, stop_band_rad=params.angle_tolerance_rad
+            params, sim, q0, target, duration_s, stop_band_rad=params.angle_tolerance_rad
         )
         metrics = trace_metrics(trace, target, (0.0, 0.0, 0.0), params.angle_tolerance_rad)
         converged += bool(metrics["converged"])
@@ -530,10 +470,15 @@ def run_random(
 
 
 def resolve_random(
-    law: str | None = None, mode: str | None = None, overrides: Mapping[str, object] | None = None
+    law: str | None = None,
+    mode: str | None = None,
+    overrides: Mapping[str, object] | None = None,
+    dt_s: float | None = None,
 ) -> tuple[MissionParams, SimConfig]:
-    """Mission parameters and plant config for ``random`` (default law: proposed)."""
+    """Mission parameters and plant config for ``random`` (default law: proposed); ``dt_s``
+    as in :func:`resolve`."""
     sim_over, mission_over = split_overrides(dict(overrides or {}))
+    sim_over = _sensor_overrides(sim_over, dt_s)
     base = {"law": law or "proposed"}
     if mode is not None:
         base["mode"] = mode

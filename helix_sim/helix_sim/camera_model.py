@@ -1,40 +1,45 @@
-"""A camera-like pose sensor, ROS-free: frame rate, noise, latency, dropped frames, outages.
+"""The one pose-sensor model (a camera localizer), ROS-free: frame rate, latency with jitter,
+dropped frames, outages, position and angle noise.
 
-This is the model behind the ``camera_standin`` node, the stand-in for a real camera
-localizer in front of the controller (``docs/localizer.md``). It is fed the true pose (the
-simulator's, noise off) and hands back the frames a camera pipeline would deliver, each at
-the time it would arrive.
+The plant's sensor (:class:`helix_sim.plant.Plant`), the headless closed-loop runner
+(:mod:`helix_experiments.closed_loop`) and the ``camera_standin`` node all use this model with
+the parameters of :class:`helix_sim.params.SensorParams` (the flat namespace names
+``pose_rate_hz``, ``latency_s``, ``latency_jitter_s``, ``frame_drop_probability``,
+``position_noise_m``, ``angle_noise_rad``, ``outage_start_s``, ``outage_duration_s``). It is
+offered true poses and hands back the frames a camera pipeline would deliver, each at the
+time it would arrive.
 
 Timing
 ------
-A frame is *taken* of the first true pose whose stamp reaches the next frame time; frame
-times are ``1 / rate_hz`` apart (after a gap in the input, the schedule restarts at the
-next input). A frame keeps the stamp of the true pose it shows: the time the pose was true,
-as a real localizer stamps a pose with the exposure time of its image. It is *released*
-``latency`` later, ``latency`` uniform in ``[latency_min_s, latency_max_s]``, and never
-before an earlier frame (the pipeline is first in, first out), so released stamps increase.
+Frames are *captured* on a grid ``t0 + k / pose_rate_hz`` (``t0`` the first offered stamp):
+the frame of grid time ``t_k`` shows the first offered true pose whose stamp reaches
+``t_k``, so an owner that offers the pose exactly at :attr:`CameraModel.next_capture_s`
+(the headless runner does) captures exactly on the grid. After a gap in the input longer
+than a period, the grid restarts at the next input. A frame keeps the stamp of the true
+pose it shows (the time the pose was true, as a real localizer stamps a pose with the
+exposure time of its image). It is *delivered* ``latency`` later, ``latency`` uniform in
+``latency_s +- latency_jitter_s``, and never before an earlier frame (first in, first out),
+so delivered stamps increase.
 
 Losses
 ------
-Each taken frame is lost with probability ``drop_probability`` (independently). Frames whose
-stamp lies in ``[outage_start_s, outage_start_s + outage_duration_s)`` are all lost (a camera
-outage: cable, exposure, tracking lost); ``outage_duration_s = 0`` means no outage and
-``inf`` an outage until the parameters change.
+Each captured frame is lost with probability ``frame_drop_probability`` (independently).
+Frames whose stamp lies in ``[outage_start_s, outage_start_s + outage_duration_s)`` are all
+lost (an outage: cable, exposure, tracking lost).
 
 Noise
 -----
 Position: ``position_noise_m`` times a standard normal per world axis [m]. Orientation: the
 true quaternion times that of a body-frame rotation vector with ``angle_noise_rad`` times a
-standard normal per axis [rad] (the convention of :meth:`helix_sim.plant.Plant.measure`).
+standard normal per axis [rad].
 
 Randomness
 ----------
-``seed`` seeds three independent streams (noise, latency, drops). Every taken frame draws
-from all three, dropped or not, so a change of ``drop_probability`` does not change the noise
-of the frames that survive, and two models with one seed are identical.
+The seed seeds three independent streams (noise, latency, drops). Every captured frame draws
+from all three, dropped or not, so a change of ``frame_drop_probability`` does not change the
+noise of the frames that survive, and two models with one seed are identical.
 
-All times are in seconds on one clock (the ROS clock of the node, simulated time under
-``use_sim_time``).
+All times are in seconds on one clock (plant time headless; the ROS clock of a node).
 """
 
 from __future__ import annotations
@@ -47,43 +52,19 @@ from dataclasses import dataclass
 import numpy as np
 
 from helix_core.rotations import quat_from_rotvec, quat_multiply, quat_normalize
+from helix_sim.params import SensorParams
 
-
-def _number(name: str, value, *, minimum: float | None = None, allow_inf: bool = False) -> float:
-    if isinstance(value, bool) or not isinstance(value, (int, float)):
-        raise ValueError(f"{name} must be a number, got {value!r}")
-    value = float(value)
-    if math.isnan(value) or (math.isinf(value) and not (allow_inf and value > 0)):
-        raise ValueError(f"{name} must be finite, got {value!r}")
-    if minimum is not None and value < minimum:
-        raise ValueError(f"{name} must be >= {minimum:g}, got {value!r}")
-    return value
+_TIME_EPS_S = 1e-9
 
 
 @dataclass(frozen=True)
 class CameraParams:
-    """Parameters of the camera stand-in; validated on construction.
+    """The ``camera_standin`` node's parameter names for :class:`SensorParams`, with a seed.
 
-    Attributes
-    ----------
-    rate_hz : float
-        Frame rate [Hz], > 0.
-    position_noise_m : float
-        Standard deviation of the position noise per world axis [m], >= 0.
-    angle_noise_rad : float
-        Standard deviation of each body-frame rotation-vector component of the orientation
-        noise [rad], >= 0.
-    latency_min_s, latency_max_s : float
-        Bounds of the uniform latency from the time a pose was true to its release [s];
-        ``0 <= latency_min_s <= latency_max_s``.
-    drop_probability : float
-        Probability that a frame is lost, in [0, 1).
-    outage_start_s : float
-        Start of a camera outage [s, node clock]; finite.
-    outage_duration_s : float
-        Length of the outage [s], >= 0 (0: none; ``inf``: until changed).
-    seed : int
-        Seed of all randomness, >= 0.
+    ``latency_min_s`` / ``latency_max_s`` are the bounds of the uniform latency, i.e.
+    ``latency_s -+ latency_jitter_s``; ``rate_hz`` is ``pose_rate_hz`` and
+    ``drop_probability`` is ``frame_drop_probability``. Validated by building
+    :attr:`sensor`.
     """
 
     rate_hz: float = 30.0
@@ -97,41 +78,55 @@ class CameraParams:
     seed: int = 0
 
     def __post_init__(self) -> None:
-        rate = _number("rate_hz", self.rate_hz)
-        if rate <= 0.0:
-            raise ValueError(f"rate_hz must be > 0, got {self.rate_hz!r}")
-        object.__setattr__(self, "rate_hz", rate)
-        for name in ("position_noise_m", "angle_noise_rad", "latency_min_s", "latency_max_s"):
-            object.__setattr__(self, name, _number(name, getattr(self, name), minimum=0.0))
+        for name in ("latency_min_s", "latency_max_s", "rate_hz", "drop_probability"):
+            value = getattr(self, name)
+            if isinstance(value, bool) or not isinstance(value, (int, float)):
+                raise ValueError(f"{name} must be a number, got {value!r}")
+            if not math.isfinite(value):
+                raise ValueError(f"{name} must be finite, got {value!r}")
+        if self.latency_min_s < 0.0:
+            raise ValueError(f"latency_min_s must be >= 0, got {self.latency_min_s!r}")
         if self.latency_min_s > self.latency_max_s:
             raise ValueError(
                 f"latency_min_s ({self.latency_min_s:g}) must not exceed "
                 f"latency_max_s ({self.latency_max_s:g})"
             )
-        drop = _number("drop_probability", self.drop_probability, minimum=0.0)
-        if drop >= 1.0:
-            raise ValueError(f"drop_probability must be below 1, got {self.drop_probability!r}")
-        object.__setattr__(self, "drop_probability", drop)
-        object.__setattr__(self, "outage_start_s", _number("outage_start_s", self.outage_start_s))
-        object.__setattr__(
-            self,
-            "outage_duration_s",
-            _number("outage_duration_s", self.outage_duration_s, minimum=0.0, allow_inf=True),
-        )
         if isinstance(self.seed, bool) or not isinstance(self.seed, int) or self.seed < 0:
             raise ValueError(f"seed must be a non-negative integer, got {self.seed!r}")
+        object.__setattr__(self, "_sensor", self._build_sensor())
+
+    def _build_sensor(self) -> SensorParams:
+        try:
+            return SensorParams(
+                pose_rate_hz=self.rate_hz,
+                latency_s=0.5 * (self.latency_min_s + self.latency_max_s),
+                latency_jitter_s=0.5 * (self.latency_max_s - self.latency_min_s),
+                frame_drop_probability=self.drop_probability,
+                position_noise_m=self.position_noise_m,
+                angle_noise_rad=self.angle_noise_rad,
+                outage_start_s=self.outage_start_s,
+                outage_duration_s=self.outage_duration_s,
+            )
+        except ValueError as error:
+            text = str(error)
+            renamed = (("pose_rate_hz", "rate_hz"), ("frame_drop_probability", "drop_probability"))
+            for new, old in renamed:
+                text = text.replace(new, old)
+            raise ValueError(text) from None
+
+    @property
+    def sensor(self) -> SensorParams:
+        """The same sensor in the flat namespace's terms."""
+        return self._sensor  # type: ignore[attr-defined]
 
     @property
     def period_s(self) -> float:
         """Time between frames [s]."""
-        return 1.0 / self.rate_hz
+        return self.sensor.period_s
 
     def in_outage(self, t_s: float) -> bool:
         """True if a frame stamped ``t_s`` falls in the outage."""
-        return (
-            self.outage_duration_s > 0.0
-            and self.outage_start_s <= t_s < self.outage_start_s + self.outage_duration_s
-        )
+        return self.sensor.in_outage(t_s)
 
     def replace(self, **changes) -> CameraParams:
         """A validated copy with ``changes``."""
@@ -140,14 +135,14 @@ class CameraParams:
 
 @dataclass(frozen=True)
 class Frame:
-    """A pose as the camera delivers it.
+    """A pose as the sensor delivers it.
 
     Attributes
     ----------
     stamp_s : float
         Time at which the pose was true [s] (the stamp to publish).
     release_s : float
-        Time at which the frame is delivered [s], ``>= stamp_s + latency_min_s``.
+        Time at which the frame is delivered [s], ``>= stamp_s``.
     position_m : np.ndarray, shape (3,)
         World position with noise [m].
     orientation_xyzw : np.ndarray, shape (4,)
@@ -167,7 +162,7 @@ class Frame:
 
 @dataclass
 class CameraCounts:
-    """What the camera did so far: frames taken, dropped at random, lost to the outage,
+    """What the sensor did so far: frames taken, dropped at random, lost to the outage,
     released."""
 
     taken: int = 0
@@ -176,37 +171,62 @@ class CameraCounts:
     released: int = 0
 
 
+def _sensor_params(params) -> SensorParams:
+    if isinstance(params, CameraParams):
+        return params.sensor
+    if isinstance(params, SensorParams):
+        return params
+    raise ValueError("params must be a SensorParams or a CameraParams")
+
+
 class CameraModel:
-    """The camera: offer it true poses, collect the frames that are due.
+    """The sensor: offer it true poses, collect the frames that are due.
 
     Parameters
     ----------
-    params : CameraParams
+    params : SensorParams or CameraParams
+        A :class:`CameraParams` brings its own seed.
+    seed : int or numpy.random.SeedSequence, optional
+        Seed of all randomness (ignored for a :class:`CameraParams`, which has one).
     """
 
-    def __init__(self, params: CameraParams = CameraParams()) -> None:
-        if not isinstance(params, CameraParams):
-            raise ValueError("params must be a CameraParams")
+    def __init__(self, params: SensorParams | CameraParams = CameraParams(), seed=0) -> None:
+        self._sensor = _sensor_params(params)
         self._params = params
-        noise_seed, latency_seed, drop_seed = np.random.SeedSequence(params.seed).spawn(3)
+        if isinstance(params, CameraParams):
+            seed = params.seed
+        sequence = (
+            seed if isinstance(seed, np.random.SeedSequence) else np.random.SeedSequence(seed)
+        )
+        noise_seed, latency_seed, drop_seed = sequence.spawn(3)
         self._noise_rng = np.random.default_rng(noise_seed)
         self._latency_rng = np.random.default_rng(latency_seed)
         self._drop_rng = np.random.default_rng(drop_seed)
-        self._next_frame_s: float | None = None
+        self._grid_start_s: float | None = None
+        self._grid_index = 0
         self._last_stamp_s = -math.inf
         self._last_release_s = -math.inf
         self._in_flight: deque[Frame] = deque()
         self.counts = CameraCounts()
 
     @property
-    def params(self) -> CameraParams:
+    def params(self) -> SensorParams | CameraParams:
+        """The parameters as given."""
         return self._params
 
-    def set_params(self, params: CameraParams) -> None:
-        """Use ``params`` from the next frame on. Frames in flight, the frame schedule and
-        the random streams are kept (the seed of a running camera does not change)."""
-        if not isinstance(params, CameraParams):
-            raise ValueError("params must be a CameraParams")
+    @property
+    def sensor(self) -> SensorParams:
+        """The parameters in the flat namespace's terms."""
+        return self._sensor
+
+    def set_params(self, params: SensorParams | CameraParams) -> None:
+        """Use ``params`` from the next frame on. Frames in flight, the frame grid and the
+        random streams are kept (the seed of a running sensor does not change)."""
+        sensor = _sensor_params(params)
+        if self._grid_start_s is not None and sensor.pose_rate_hz != self._sensor.pose_rate_hz:
+            # The next capture stays where it is; the new period applies from there.
+            self._grid_start_s, self._grid_index = self.next_capture_s, 0
+        self._sensor = sensor
         self._params = params
 
     @property
@@ -219,6 +239,13 @@ class CameraModel:
         """Release time of the oldest frame in flight [s], or None."""
         return self._in_flight[0].release_s if self._in_flight else None
 
+    @property
+    def next_capture_s(self) -> float | None:
+        """Grid time of the next capture [s] (None before the first offer)."""
+        if self._grid_start_s is None:
+            return None
+        return self._grid_start_s + self._grid_index * self._sensor.period_s
+
     def offer(self, stamp_s: float, position_m, orientation_xyzw) -> Frame | None:
         """Offer the true pose at ``stamp_s``; a frame is taken of it if one is due.
 
@@ -230,44 +257,52 @@ class CameraModel:
         ValueError
             For a non-finite stamp, position or orientation.
         """
-        stamp_s = _number("stamp_s", stamp_s)
+        try:
+            stamp_s = float(stamp_s)
+        except (TypeError, ValueError):
+            stamp_s = math.nan
+        if not math.isfinite(stamp_s):
+            raise ValueError(f"stamp_s must be finite, got {stamp_s!r}")
         position = np.array(position_m, dtype=float)
         if position.shape != (3,) or not np.all(np.isfinite(position)):
             raise ValueError(f"position_m must be 3 finite numbers, got {position_m!r}")
-        orientation = quat_normalize(orientation_xyzw)
+        orientation = np.array(orientation_xyzw, dtype=float)
+        if orientation.shape != (4,) or not abs(float(orientation @ orientation) - 1.0) <= 1e-12:
+            orientation = quat_normalize(orientation_xyzw)  # raises for a zero or bad one
         if stamp_s <= self._last_stamp_s:
             return None
         self._last_stamp_s = stamp_s
-        params = self._params
-        period = params.period_s
-        if self._next_frame_s is not None and stamp_s < self._next_frame_s - 1e-9:
+        due = self.next_capture_s
+        if due is not None and stamp_s < due - _TIME_EPS_S:
             return None
-        if self._next_frame_s is None or stamp_s >= self._next_frame_s + period:
-            self._next_frame_s = stamp_s + period  # first frame, or restart after a gap
+        if due is None or stamp_s >= due + self._sensor.period_s:
+            self._grid_start_s, self._grid_index = stamp_s, 1  # first frame, or after a gap
         else:
-            self._next_frame_s += period
+            self._grid_index += 1
         return self._take(stamp_s, position, orientation)
 
     def _take(self, stamp_s: float, position: np.ndarray, orientation: np.ndarray) -> Frame | None:
-        params = self._params
+        sensor = self._sensor
         self.counts.taken += 1
         position_noise = self._noise_rng.standard_normal(3)
         angle_noise = self._noise_rng.standard_normal(3)
-        latency = self._latency_rng.uniform(params.latency_min_s, params.latency_max_s)
-        dropped = self._drop_rng.random() < params.drop_probability
-        if params.in_outage(stamp_s):
+        latency = self._latency_rng.uniform(
+            sensor.latency_s - sensor.latency_jitter_s, sensor.latency_s + sensor.latency_jitter_s
+        )
+        dropped = self._drop_rng.random() < sensor.frame_drop_probability
+        if sensor.in_outage(stamp_s):
             self.counts.outage += 1
             return None
         if dropped:
             self.counts.dropped += 1
             return None
-        if params.position_noise_m > 0.0:
-            position = position + params.position_noise_m * position_noise
-        if params.angle_noise_rad > 0.0:
+        if sensor.position_noise_m > 0.0:
+            position = position + sensor.position_noise_m * position_noise
+        if sensor.angle_noise_rad > 0.0:
             orientation = quat_normalize(
-                quat_multiply(orientation, quat_from_rotvec(params.angle_noise_rad * angle_noise))
+                quat_multiply(orientation, quat_from_rotvec(sensor.angle_noise_rad * angle_noise))
             )
-        release = max(stamp_s + latency, self._last_release_s)
+        release = max(stamp_s + max(latency, 0.0), self._last_release_s)
         self._last_release_s = release
         frame = Frame(stamp_s, release, position.copy(), orientation.copy())
         self._in_flight.append(frame)

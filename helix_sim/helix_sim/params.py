@@ -16,6 +16,7 @@ parameters and the README table; the names are the dataclass field names.
 from __future__ import annotations
 
 import dataclasses
+import math
 from collections.abc import Mapping
 from dataclasses import dataclass, field
 
@@ -81,28 +82,96 @@ class DisturbanceParams:
             _set(self, name, _check_finite(name, getattr(self, name), minimum=0.0))
 
 
+#: Upper bounds that keep every accepted sensor value serviceable (bounded memory and work).
+MAX_POSE_RATE_HZ = 10000.0
+MAX_LATENCY_S = 10.0
+
+
 @dataclass(frozen=True)
 class SensorParams:
-    """The pose sensor (a camera localizer); perfect by default.
+    """The pose sensor (a camera localizer); a perfect 100 Hz sensor by default.
+
+    One model (:class:`helix_sim.camera_model.CameraModel`) uses these everywhere: the
+    plant's sensor, the headless runner and the ``camera_standin`` node.
 
     Attributes
     ----------
+    pose_rate_hz : float
+        Frame rate [Hz], in (0, 10000]; independent of the integration and control rates.
+    latency_s : float
+        Mean time from the moment a pose was true to its delivery [s], in [0, 10].
+    latency_jitter_s : float
+        Half-width of the uniform latency spread [s]: each frame's latency is uniform in
+        ``[latency_s - latency_jitter_s, latency_s + latency_jitter_s]``; in [0, latency_s].
+        Frames stay in order (first in, first out).
+    frame_drop_probability : float
+        Probability that a frame is lost, independently, in [0, 1).
     position_noise_m : float
         Standard deviation of the position noise on each world axis [m] (>= 0).
     angle_noise_rad : float
         Standard deviation of each component of the body-frame rotation-vector noise applied
         to the measured orientation [rad] (>= 0).
-    latency_s : float
-        The reported pose is the true pose this long ago [s] (>= 0).
+    outage_start_s : float
+        Start of a sensor outage [s, the sensor's clock]; finite.
+    outage_duration_s : float
+        Length of the outage [s], >= 0 (0: none; ``inf``: until the parameters change).
     """
 
+    pose_rate_hz: float = 100.0
+    latency_s: float = 0.0
+    latency_jitter_s: float = 0.0
+    frame_drop_probability: float = 0.0
     position_noise_m: float = 0.0
     angle_noise_rad: float = 0.0
-    latency_s: float = 0.0
+    outage_start_s: float = 0.0
+    outage_duration_s: float = 0.0
 
     def __post_init__(self) -> None:
-        for name in ("position_noise_m", "angle_noise_rad", "latency_s"):
+        for name in ("latency_s", "latency_jitter_s", "position_noise_m", "angle_noise_rad"):
             _set(self, name, _check_finite(name, getattr(self, name), minimum=0.0))
+        rate = _check_finite("pose_rate_hz", self.pose_rate_hz, strictly_positive=True)
+        if rate > MAX_POSE_RATE_HZ:
+            raise ValueError(f"pose_rate_hz must be <= {MAX_POSE_RATE_HZ:g}, got {rate!r}")
+        _set(self, "pose_rate_hz", rate)
+        if self.latency_s > MAX_LATENCY_S:
+            raise ValueError(f"latency_s must be <= {MAX_LATENCY_S:g}, got {self.latency_s!r}")
+        if self.latency_jitter_s > self.latency_s:
+            raise ValueError(
+                f"latency_jitter_s ({self.latency_jitter_s:g}) must not exceed "
+                f"latency_s ({self.latency_s:g})"
+            )
+        drop = _check_finite("frame_drop_probability", self.frame_drop_probability, minimum=0.0)
+        if drop >= 1.0:
+            raise ValueError(f"frame_drop_probability must be below 1, got {drop!r}")
+        _set(self, "frame_drop_probability", drop)
+        _set(self, "outage_start_s", _check_finite("outage_start_s", self.outage_start_s))
+        duration = self.outage_duration_s
+        if not (isinstance(duration, (int, float)) and duration == math.inf):
+            duration = _check_finite("outage_duration_s", duration, minimum=0.0)
+        _set(self, "outage_duration_s", float(duration))
+
+    @property
+    def period_s(self) -> float:
+        """Time between frames [s]."""
+        return 1.0 / self.pose_rate_hz
+
+    def in_outage(self, t_s: float) -> bool:
+        """True if a frame stamped ``t_s`` falls in the outage."""
+        return (
+            self.outage_duration_s > 0.0
+            and self.outage_start_s <= t_s < self.outage_start_s + self.outage_duration_s
+        )
+
+    @property
+    def is_perfect(self) -> bool:
+        """No latency, no noise, no drops, no outage: every frame is the truth, at once."""
+        return (
+            self.latency_s == 0.0
+            and self.position_noise_m == 0.0
+            and self.angle_noise_rad == 0.0
+            and self.frame_drop_probability == 0.0
+            and self.outage_duration_s == 0.0
+        )
 
 
 @dataclass(frozen=True)
@@ -184,9 +253,20 @@ PARAMETERS: tuple[ParamSpec, ...] = (
         "s",
         "first-order lag of the helix rates (0 = none)",
     ),
+    _spec("sensor", "pose_rate_hz", "float", "Hz", "sensor frame rate (sim time)"),
+    _spec("sensor", "latency_s", "float", "s", "mean sensor latency (pose true -> delivered)"),
+    _spec(
+        "sensor",
+        "latency_jitter_s",
+        "float",
+        "s",
+        "latency uniform in latency_s +- this (<= latency_s); frames stay in order",
+    ),
+    _spec("sensor", "frame_drop_probability", "float", "", "probability a frame is lost"),
     _spec("sensor", "position_noise_m", "float", "m", "pose position noise std, per axis"),
     _spec("sensor", "angle_noise_rad", "float", "rad", "pose angle noise std, per axis"),
-    _spec("sensor", "latency_s", "float", "s", "pose measurement latency"),
+    _spec("sensor", "outage_start_s", "float", "s", "start of a sensor outage"),
+    _spec("sensor", "outage_duration_s", "float", "s", "length of the outage (0 = none)"),
     _spec("sim", "seed", "int", "", "seed of all plant and sensor randomness"),
 )
 

@@ -10,20 +10,25 @@ With an actuator lag the rates vary within a step: the step then uses their exac
 the step. That is exact while the twist keeps its direction (a straight swim, a turn about one
 axis) and first order in the step otherwise.
 
+The pose sensor is the one model of :mod:`helix_sim.camera_model`
+(:attr:`Plant.sensor`, parameters ``SimConfig.sensor``): :meth:`Plant.capture` offers it the
+true pose now, :meth:`Plant.delivered` returns the frames it delivers by now, and
+:meth:`Plant.measure` does both and returns the newest frame delivered so far (the held
+output of a camera).
+
 Randomness: ``SimConfig.seed`` seeds two independent streams, one for the process noise
-(Brownian motion) and one for the sensor noise, so how often :meth:`Plant.measure` is called
-does not change the true trajectory. Two plants with one config are bit-identical.
+(Brownian motion) and one for the sensor, so how often the sensor is read does not change the
+true trajectory. Two plants with one config are bit-identical.
 """
 
 from __future__ import annotations
 
 import math
-from collections import deque
 from dataclasses import dataclass
 
 import numpy as np
 
-from helix_core.kinematics import body_twist, euler_step, rigid_step
+from helix_core.kinematics import body_twist_floats, euler_step, rigid_step_floats
 from helix_core.rotations import (
     euler_zyx_to_matrix,
     matrix_to_euler_zyx,
@@ -34,9 +39,8 @@ from helix_core.rotations import (
     quat_to_matrix,
 )
 from helix_core.validation import finite_vector
+from helix_sim.camera_model import CameraModel, Frame
 from helix_sim.params import SimConfig
-
-_TIME_TOLERANCE_S = 1e-9
 
 
 @dataclass(frozen=True)
@@ -46,7 +50,8 @@ class Measurement:
     Attributes
     ----------
     stamp_s : float
-        Plant time at which this pose was true [s] (``time_s - latency_s`` or earlier).
+        Plant time at which this pose was true [s] (a frame's stamp, or 0 for the initial
+        pose before the first frame arrives).
     position_m : np.ndarray, shape (3,)
         World position with noise [m].
     orientation_xyzw : np.ndarray, shape (4,)
@@ -115,16 +120,14 @@ class Plant:
         )
         self._time_s = 0.0
         self._time_error_s = 0.0
-        self._position = position.copy()
-        self._orientation = orientation.copy()
+        self._position_t = tuple(position.tolist())
+        self._orientation_t = tuple(orientation.tolist())
         self._euler_rpy = np.array(matrix_to_euler_zyx(quat_to_matrix(orientation)))
         self._rates = np.zeros(3)
         process_seed, sensor_seed = np.random.SeedSequence(self._config.seed).spawn(2)
         self._process_rng = np.random.default_rng(process_seed)
-        self._sensor_rng = np.random.default_rng(sensor_seed)
-        self._history: deque[tuple[float, np.ndarray, np.ndarray]] = deque(
-            [(0.0, self._position.copy(), self._orientation.copy())]
-        )
+        self._sensor = CameraModel(self._config.sensor, sensor_seed)
+        self._held = Measurement(0.0, position.copy(), orientation.copy())
 
     @property
     def time_s(self) -> float:
@@ -132,32 +135,42 @@ class Plant:
 
     @property
     def position_m(self) -> np.ndarray:
-        return self._position.copy()
+        return np.array(self._position_t)
 
     @property
     def orientation_xyzw(self) -> np.ndarray:
-        return self._orientation.copy()
+        return np.array(self._orientation_t)
+
+    @property
+    def pose_floats(self) -> tuple[tuple[float, float, float], tuple[float, float, float, float]]:
+        """``(position_m, orientation_xyzw)`` as float tuples (no copies, no arrays)."""
+        return self._position_t, self._orientation_t
 
     @property
     def rotation(self) -> np.ndarray:
-        return quat_to_matrix(self._orientation)
+        return quat_to_matrix(self._orientation_t)
 
     @property
     def rates_hz(self) -> np.ndarray:
         return self._rates.copy()
 
-    def _actuate(self, commanded_rates_hz, dt_s: float) -> np.ndarray:
-        """Update the actual rates; return their mean over the step [Hz]."""
-        limit = self._config.plant.omega_max_hz
-        command = np.clip(commanded_rates_hz, -limit, limit)
+    @property
+    def sensor(self) -> CameraModel:
+        """The pose sensor (seeded from ``config.seed``; reseeded by :meth:`reset`)."""
+        return self._sensor
+
+    def _actuate(self, command: tuple, dt_s: float) -> tuple:
+        """Update the actual rates from the (clipped) ``command``; return their mean over the
+        step [Hz]."""
         tau = self._config.disturbance.actuator_time_constant_s
         if tau == 0.0:
-            self._rates = command
+            self._rates = np.array(command)
             return command
         decay = math.exp(-dt_s / tau)
-        start = self._rates
-        self._rates = command + (start - command) * decay
-        return command + (start - command) * (tau * (1.0 - decay) / dt_s)
+        mean_weight = tau * (1.0 - decay) / dt_s
+        start = self._rates.tolist()
+        self._rates = np.array([c + (r - c) * decay for c, r in zip(command, start)])
+        return tuple(c + (r - c) * mean_weight for c, r in zip(command, start))
 
     def step(self, commanded_rates_hz, dt_s: float) -> None:
         """Advance the truth by ``dt_s`` [s] under ``commanded_rates_hz`` [Hz] held constant.
@@ -167,7 +180,12 @@ class Plant:
         ValueError
             If the rates are not 3 finite numbers or ``dt_s`` is not a finite positive number.
         """
-        command = finite_vector("commanded_rates_hz", commanded_rates_hz)
+        try:
+            w1, w2, w3 = (float(v) for v in commanded_rates_hz)
+        except (TypeError, ValueError):
+            w1 = math.nan
+        if not (math.isfinite(w1) and math.isfinite(w2) and math.isfinite(w3)):
+            finite_vector("commanded_rates_hz", commanded_rates_hz)  # raises with the reason
         try:
             dt_s = float(dt_s)
         except (TypeError, ValueError):
@@ -175,23 +193,36 @@ class Plant:
         if not (math.isfinite(dt_s) and dt_s > 0.0):
             raise ValueError(f"dt_s must be a finite positive number, got {dt_s!r}")
         plant, disturbance = self._config.plant, self._config.disturbance
-        effective = self._actuate(command, dt_s) * disturbance.thrust_efficiency
-        velocity, omega = body_twist(effective, plant)
-        omega = omega + disturbance.disturbance_omega_radps
+        limit = plant.omega_max_hz
+        command = tuple(min(max(w, -limit), limit) for w in (w1, w2, w3))
+        e1, e2, e3 = (
+            r * k for r, k in zip(self._actuate(command, dt_s), disturbance.thrust_efficiency)
+        )
+        velocity, (ox, oy, oz) = body_twist_floats(e1, e2, e3, plant)
+        dx, dy, dz = disturbance.disturbance_omega_radps
+        omega = (ox + dx, oy + dy, oz + dz)
         if plant.model == "rigid":
-            self._position, self._orientation = rigid_step(
-                self._position, self._orientation, velocity, omega, dt_s
+            position, orientation = rigid_step_floats(
+                self._position_t, self._orientation_t, velocity, omega, dt_s
             )
         else:
-            self._position, self._euler_rpy = euler_step(
-                self._position, self._euler_rpy, velocity[0], omega, dt_s
+            position_array, self._euler_rpy = euler_step(
+                self._position_t, self._euler_rpy, velocity[0], omega, dt_s
             )
-        self._position = self._position + np.multiply(disturbance.flow_mps, dt_s)
+            position, orientation = tuple(position_array.tolist()), self._orientation_t
+        fx, fy, fz = disturbance.flow_mps
+        self._position_t = (
+            position[0] + fx * dt_s,
+            position[1] + fy * dt_s,
+            position[2] + fz * dt_s,
+        )
+        self._orientation_t = orientation
         self._diffuse(dt_s)
         if plant.model == "euler":
-            self._orientation = matrix_to_quat(euler_zyx_to_matrix(*self._euler_rpy))
+            self._orientation_t = tuple(
+                matrix_to_quat(euler_zyx_to_matrix(*self._euler_rpy)).tolist()
+            )
         self._advance_time(dt_s)
-        self._record()
 
     def _advance_time(self, dt_s: float) -> None:
         """Compensated (Kahan) sum, so that 1000 steps of 0.001 s end at 1.0 s."""
@@ -206,7 +237,8 @@ class Plant:
         disturbance = self._config.disturbance
         if disturbance.brownian_translation_m2ps > 0.0:
             scale = math.sqrt(2.0 * disturbance.brownian_translation_m2ps * dt_s)
-            self._position = self._position + scale * self._process_rng.standard_normal(3)
+            kick = scale * self._process_rng.standard_normal(3)
+            self._position_t = tuple((np.array(self._position_t) + kick).tolist())
         if disturbance.brownian_rotation_rad2ps > 0.0:
             kick = math.sqrt(
                 2.0 * disturbance.brownian_rotation_rad2ps * dt_s
@@ -214,30 +246,32 @@ class Plant:
             if self._config.plant.model == "euler":
                 self._euler_rpy = self._euler_rpy + kick
             else:
-                self._orientation = quat_normalize(
-                    quat_multiply(self._orientation, quat_from_rotvec(kick))
+                self._orientation_t = tuple(
+                    quat_normalize(
+                        quat_multiply(self._orientation_t, quat_from_rotvec(kick))
+                    ).tolist()
                 )
 
-    def _record(self) -> None:
-        """Keep the true poses the sensor may still report: the newest one at least
-        ``latency_s`` old and all newer ones (at most ``latency_s / dt + 2`` entries)."""
-        self._history.append((self._time_s, self._position.copy(), self._orientation.copy()))
-        target = self._time_s - self._config.sensor.latency_s + _TIME_TOLERANCE_S
-        while len(self._history) > 1 and self._history[1][0] <= target:
-            self._history.popleft()
+    def capture(self) -> Frame | None:
+        """Offer the true pose now to the sensor; the frame put in flight, if one is due."""
+        return self._sensor.offer(self._time_s, self._position_t, self._orientation_t)
+
+    def delivered(self) -> list[Frame]:
+        """The frames the sensor delivers by now, oldest first."""
+        return self._sensor.pop_due(self._time_s)
 
     def measure(self) -> Measurement:
-        """The pose as the camera reports it now: the truth ``latency_s`` ago plus noise.
+        """The pose as the camera shows it now: :meth:`capture`, then the newest frame
+        delivered so far (held between frames; the initial pose, stamp 0, before the first).
 
-        Position noise: ``position_noise_m`` times a standard normal per world axis.
-        Orientation noise: a body-frame rotation vector, ``angle_noise_rad`` times a standard
-        normal per axis. Before ``latency_s`` has elapsed the initial pose is reported.
+        A frame is the truth at its stamp plus the sensor's noise (``position_noise_m`` per
+        world axis, ``angle_noise_rad`` per body axis), delivered ``latency_s`` (+- jitter)
+        after its stamp, at ``pose_rate_hz`` (captures happen when this is called).
         """
-        stamp, position, orientation = self._history[0]
-        sensor = self._config.sensor
-        if sensor.position_noise_m > 0.0:
-            position = position + sensor.position_noise_m * self._sensor_rng.standard_normal(3)
-        if sensor.angle_noise_rad > 0.0:
-            noise = quat_from_rotvec(sensor.angle_noise_rad * self._sensor_rng.standard_normal(3))
-            orientation = quat_normalize(quat_multiply(orientation, noise))
-        return Measurement(stamp, position.copy(), orientation.copy())
+        self.capture()
+        frames = self.delivered()
+        if frames:
+            frame = frames[-1]
+            self._held = Measurement(frame.stamp_s, frame.position_m, frame.orientation_xyzw)
+        held = self._held
+        return Measurement(held.stamp_s, held.position_m.copy(), held.orientation_xyzw.copy())

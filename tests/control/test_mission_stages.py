@@ -128,7 +128,8 @@ def test_bad_input_faults_with_a_reason_and_never_raises(t, position, orientatio
 
 
 def test_time_going_backwards_faults_then_recovers_at_align():
-    mission = Mission()
+    # Without the estimator every pose is used as it comes: an old stamp is bad input.
+    mission = Mission(MissionParams(estimator="none"))
     mission.set_goal(FIG6_GOAL)
     assert mission.update(1.0, [0, 0, 0], IDENTITY).stage == Stage.ALIGN
     out = mission.update(0.5, [0, 0, 0], IDENTITY)
@@ -182,7 +183,8 @@ def test_align_is_a_pure_rotation_and_swim_moves_forward():
 
 
 def test_at_the_goal_it_orients_then_holds():
-    mission = Mission()
+    # Raw poses (no estimator), so a jump between two poses is taken at once.
+    mission = Mission(MissionParams(estimator="none"))
     goal = Goal([0.0, 0.0, 0.0], [0.0, 1.0, 0.0])
     mission.set_goal(goal)
     out = mission.update(0.0, [1e-6, 0, 0], IDENTITY)

@@ -31,7 +31,8 @@ def test_defaults_are_the_printed_coefficients_and_all_disturbances_are_off():
         brownian_rotation_rad2ps=0,
         actuator_time_constant_s=0,
     )
-    assert config.sensor == SensorParams(0.0, 0.0, 0.0)
+    assert config.sensor == SensorParams(pose_rate_hz=100.0, latency_s=0.0, position_noise_m=0.0)
+    assert config.sensor.is_perfect
     assert config.seed == 0
 
 

@@ -228,30 +228,30 @@ def test_a_perfect_sensor_reports_the_truth_now():
     assert_array_equal(measured.orientation_xyzw, plant.orientation_xyzw)
 
 
-def test_latency_reports_the_truth_of_latency_s_ago_from_a_bounded_buffer():
-    plant = make(latency_s=0.05)
+def test_latency_reports_the_truth_of_latency_s_ago_at_the_frame_rate():
+    plant = make(latency_s=0.05, pose_rate_hz=100.0)
     assert plant.measure().stamp_s == 0.0
     truth = {0: (plant.position_m, plant.orientation_xyzw)}
     for k in range(1, 301):
         plant.step((20.0, 5.0, -3.0), 0.001)
         truth[k] = (plant.position_m, plant.orientation_xyzw)
         measured = plant.measure()
-        if k < 50:
-            assert measured.stamp_s == 0.0
-        else:
-            assert_allclose(measured.stamp_s, plant.time_s - 0.05, atol=1e-12)
-        assert_array_equal(measured.position_m, truth[max(k - 50, 0)][0])
-        assert_array_equal(measured.orientation_xyzw, truth[max(k - 50, 0)][1])
-    assert len(plant._history) <= 52
+        # Frames every 10 ms, each delivered 50 ms after its stamp; held in between.
+        shown = 0 if k < 50 else 10 * ((k - 50) // 10)
+        assert_allclose(measured.stamp_s, shown * 0.001, atol=1e-12)
+        assert_array_equal(measured.position_m, truth[shown][0])
+        assert_array_equal(measured.orientation_xyzw, truth[shown][1])
+    assert plant.sensor.in_flight <= 6
 
 
 def test_sensor_noise_has_the_configured_spread():
-    plant = make(position_noise_m=2e-6, angle_noise_rad=0.02, seed=9)
-    plant.step((10.0, 0.0, 0.0), 0.1)
-    truth_position, truth_rotation = plant.position_m, plant.rotation
+    plant = make(position_noise_m=2e-6, angle_noise_rad=0.02, pose_rate_hz=1000.0, seed=9)
     positions, angles = [], []
     for _ in range(5000):
+        plant.step((10.0, 0.0, 0.0), 0.001)
+        truth_position, truth_rotation = plant.position_m, plant.rotation
         measured = plant.measure()
+        assert measured.stamp_s == plant.time_s
         positions.append(measured.position_m - truth_position)
         relative = truth_rotation.T @ quat_to_matrix(measured.orientation_xyzw)
         angles.append(

@@ -1,0 +1,374 @@
+"""Pose estimator in front of the laws (ROS-free): latency compensation and noise filtering.
+
+The controller sees old, noisy, sometimes missing poses; the laws were designed for the
+present, exact pose. :class:`PoseEstimator` closes that gap:
+
+- It takes stamped poses (the stamp is the time the pose was true) and keeps the history of
+  the helix rates the controller commanded (:meth:`PoseEstimator.command`: the rates act from
+  the given time on).
+- Between stamps, and from the newest stamp to the time the next rates act (``now_s``), it
+  predicts with the nominal model (C1..C4 of :class:`helix_core.kinematics.PlantParams`)
+  through :func:`helix_core.kinematics.rigid_step_floats`, the same exact kinematics as the
+  plant, plus an estimated constant twist bias (body angular velocity, world velocity) that
+  absorbs a constant disturbance or flow.
+- At each stamp it corrects the prediction with the measurement: an error-state Kalman filter
+  on SO(3) x R3 with a constant-bias model per axis. The position and the body rotation-vector
+  errors each use one 2-state ``(error, bias)`` filter shared by their three axes (the noise
+  model is isotropic), so the update costs a few float operations. The prediction's variance
+  grows with process noise and with ``model_uncertainty`` times the commanded motion over the
+  interval (thrust mismatch): a fast turn trusts the camera, a still robot averages frames.
+- An innovation far beyond what the noise and model explain (a push, a reset of the pose, a
+  teleport in a test) restarts the filter at that measurement.
+- Frames with a stamp at or before the newest one already used (out of order, repeated) are
+  counted and ignored (the newer information is already in); a dropped frame only lengthens
+  the prediction; a late frame is predicted over its full latency.
+- It measures the latency (``now_s - stamp``) and the pose rate (stamps per second) with
+  exponential averages; parameters may fix either.
+
+Frames: world positions [m], world-from-body quaternions ``[x, y, z, w]``, body-frame angular
+velocity [rad/s]; times [s] on the controller's clock.
+"""
+
+from __future__ import annotations
+
+import math
+from collections import deque
+from dataclasses import dataclass
+
+from helix_core.kinematics import PlantParams, body_twist_floats, rigid_step_floats
+
+#: Weight of each new sample in the latency and pose-rate averages.
+_AVERAGE_WEIGHT = 0.1
+#: An innovation beyond this many standard deviations restarts the filter at the measurement.
+_GATE_SIGMAS = 8.0
+
+
+@dataclass(frozen=True)
+class EstimatorParams:
+    """Noise model and overrides of :class:`PoseEstimator`; validated by the mission.
+
+    Attributes
+    ----------
+    position_noise_m : float
+        Assumed std of the measured position, per world axis [m] (> 0).
+    angle_noise_rad : float
+        Assumed std of the measured orientation, per body axis [rad] (> 0).
+    model_uncertainty : float
+        Relative error of the nominal model (thrust efficiency): the prediction's std grows by
+        this times the commanded motion over the interval [-] (>= 0).
+    position_process_mps : float
+        Position random walk [m/sqrt(s)] (>= 0): what the model does not explain.
+    angle_process_radps : float
+        Orientation random walk [rad/sqrt(s)] (>= 0).
+    bias_process_mps2 : float
+        Random walk of the velocity bias [m/s/sqrt(s)] (>= 0).
+    bias_process_radps2 : float
+        Random walk of the angular-velocity bias [rad/s/sqrt(s)] (>= 0).
+    latency_s : float
+        Fixed latency [s] used for the reported figure and when no ``now_s`` is given;
+        0 = measure it from the stamps.
+    pose_rate_hz : float
+        Fixed pose rate [Hz]; 0 = measure it from the stamps.
+    """
+
+    position_noise_m: float = 2.0e-6
+    angle_noise_rad: float = 2.0e-3
+    model_uncertainty: float = 0.25
+    position_process_mps: float = 2.0e-6
+    angle_process_radps: float = 2.0e-3
+    bias_process_mps2: float = 2.0e-6
+    bias_process_radps2: float = 0.02
+    latency_s: float = 0.0
+    pose_rate_hz: float = 0.0
+
+
+class _AxisFilter:
+    """A 2-state ``(error, bias)`` Kalman filter shared by three axes: the covariance only."""
+
+    __slots__ = ("p_ee", "p_eb", "p_bb", "r2", "q_e", "q_b", "bias_variance")
+
+    def __init__(self, noise: float, process: float, bias_process: float, bias_std: float):
+        self.r2 = noise * noise
+        self.q_e = process * process
+        self.q_b = bias_process * bias_process
+        self.bias_variance = bias_std * bias_std
+        self.restart()
+
+    def restart(self) -> None:
+        """Covariance of a state just set from one measurement."""
+        self.p_ee, self.p_eb, self.p_bb = self.r2, 0.0, self.bias_variance
+
+    def predict(self, dt_s: float, model_variance: float) -> float:
+        """Propagate the covariance over ``dt_s``; the innovation variance per axis."""
+        self.p_ee += 2.0 * dt_s * self.p_eb + dt_s * dt_s * self.p_bb
+        self.p_ee += self.q_e * dt_s + model_variance
+        self.p_eb += dt_s * self.p_bb
+        self.p_bb += self.q_b * dt_s
+        return self.p_ee + self.r2
+
+    def update(self) -> tuple[float, float]:
+        """Measurement update after :meth:`predict`; the gains ``(K_error, K_bias)``."""
+        s = self.p_ee + self.r2
+        k_e, k_b = self.p_ee / s, self.p_eb / s
+        self.p_bb -= k_b * self.p_eb
+        self.p_ee *= 1.0 - k_e
+        self.p_eb *= 1.0 - k_e
+        return k_e, k_b
+
+
+def _quat_multiply(a: tuple, b: tuple) -> tuple[float, float, float, float]:
+    ax, ay, az, aw = a
+    bx, by, bz, bw = b
+    return (
+        aw * bx + ax * bw + ay * bz - az * by,
+        aw * by - ax * bz + ay * bw + az * bx,
+        aw * bz + ax * by - ay * bx + az * bw,
+        aw * bw - ax * bx - ay * by - az * bz,
+    )
+
+
+def _quat_exp(rx: float, ry: float, rz: float) -> tuple[float, float, float, float]:
+    angle = math.sqrt(rx * rx + ry * ry + rz * rz)
+    half = 0.5 * angle
+    scale = math.sin(half) / angle if angle > 1e-8 else 0.5 - angle * angle / 48.0
+    return rx * scale, ry * scale, rz * scale, math.cos(half)
+
+
+def _rotation_residual(q_from: tuple, q_to: tuple) -> tuple[float, float, float]:
+    """Body-frame rotation vector ``log(q_from^-1 q_to)`` [rad] (shortest way)."""
+    x, y, z, w = q_from
+    dx, dy, dz, dw = _quat_multiply((-x, -y, -z, w), q_to)
+    if dw < 0.0:
+        dx, dy, dz, dw = -dx, -dy, -dz, -dw
+    s = math.sqrt(dx * dx + dy * dy + dz * dz)
+    if s < 1e-12:
+        return 2.0 * dx, 2.0 * dy, 2.0 * dz
+    scale = 2.0 * math.atan2(s, dw) / s
+    return dx * scale, dy * scale, dz * scale
+
+
+@dataclass(frozen=True)
+class Estimate:
+    """The estimator's output for one frame.
+
+    Attributes
+    ----------
+    position_m, orientation_xyzw : tuple
+        Predicted pose at ``time_s`` (world position [m], world-from-body quaternion).
+    time_s : float
+        The time the prediction is for (``now_s``) [s].
+    latency_s : float
+        Estimated latency (measured average or the fixed value) [s].
+    pose_rate_hz : float
+        Estimated pose rate [Hz] (0 until two frames arrived).
+    innovation_m, innovation_rad : float
+        Size of the last correction: measured minus predicted position [m] and orientation
+        [rad] at the frame's stamp.
+    accepted : bool
+        False if the frame was ignored (out of order or repeated).
+    """
+
+    position_m: tuple
+    orientation_xyzw: tuple
+    time_s: float
+    latency_s: float
+    pose_rate_hz: float
+    innovation_m: float
+    innovation_rad: float
+    accepted: bool
+
+
+class PoseEstimator:
+    """Latency-compensating pose filter (see the module docstring).
+
+    Parameters
+    ----------
+    plant : PlantParams
+        The nominal model (C1..C4, yaw sign).
+    params : EstimatorParams
+    """
+
+    def __init__(self, plant: PlantParams, params: EstimatorParams = EstimatorParams()):
+        self._plant = plant
+        self._params = params
+        self.reset()
+
+    def reset(self) -> None:
+        """Forget the state, the rate history and the measured latency and rate."""
+        params = self._params
+        self._position_filter = _AxisFilter(
+            params.position_noise_m, params.position_process_mps, params.bias_process_mps2, 1e-5
+        )
+        self._angle_filter = _AxisFilter(
+            params.angle_noise_rad, params.angle_process_radps, params.bias_process_radps2, 0.05
+        )
+        self._stamp_s: float | None = None
+        self._position = (0.0, 0.0, 0.0)
+        self._orientation = (0.0, 0.0, 0.0, 1.0)
+        self._velocity_bias = (0.0, 0.0, 0.0)
+        self._omega_bias = (0.0, 0.0, 0.0)
+        # (time the rates start acting [s], body velocity, body angular velocity, rate sum).
+        self._commands: deque[tuple[float, tuple, tuple]] = deque()
+        self._latency_s: float | None = None
+        self._period_s: float | None = None
+        self.rejected = 0
+        self.restarts = 0
+        self._innovation = (0.0, 0.0)
+
+    @property
+    def stamp_s(self) -> float | None:
+        """Stamp of the newest frame used [s], or None."""
+        return self._stamp_s
+
+    @property
+    def latency_s(self) -> float:
+        """Estimated latency [s]: the fixed value if set, else the measured average (0 before
+        the first frame)."""
+        if self._params.latency_s > 0.0:
+            return self._params.latency_s
+        return self._latency_s or 0.0
+
+    @property
+    def pose_rate_hz(self) -> float:
+        """Estimated pose rate [Hz]: the fixed value if set, else measured (0 before two
+        frames)."""
+        if self._params.pose_rate_hz > 0.0:
+            return self._params.pose_rate_hz
+        return 1.0 / self._period_s if self._period_s else 0.0
+
+    def command(self, t_s: float, rates_hz) -> None:
+        """The rates ``rates_hz`` [Hz] act from ``t_s`` on (until the next command)."""
+        w1, w2, w3 = (float(v) for v in rates_hz)
+        commands = self._commands
+        while commands and commands[-1][0] >= t_s:
+            commands.pop()  # a command for the same time (or an earlier clock) replaces it
+        commands.append((t_s, *body_twist_floats(w1, w2, w3, self._plant)))
+
+    def _propagate(self, position, orientation, t0: float, t1: float):
+        """The pose at ``t1`` from the pose at ``t0`` under the commanded rates and the bias;
+        also the commanded motion over the interval (translation [m], rotation [rad])."""
+        bvx, bvy, bvz = self._velocity_bias
+        box, boy, boz = self._omega_bias
+        moved_m = turned_rad = 0.0
+        commands = self._commands
+        count = len(commands)
+        t = t0
+        # Before the first command the helices are still; then each command until the next.
+        for index in range(-1, count):
+            if index < 0:
+                velocity, omega = (0.0, 0.0, 0.0), (0.0, 0.0, 0.0)
+            else:
+                velocity, omega = commands[index][1], commands[index][2]
+            end = commands[index + 1][0] if index + 1 < count else math.inf
+            end = min(end, t1)
+            dt = end - t
+            if dt <= 0.0:
+                continue
+            ox, oy, oz = omega
+            position, orientation = rigid_step_floats(
+                position, orientation, velocity, (ox + box, oy + boy, oz + boz), dt
+            )
+            position = (position[0] + bvx * dt, position[1] + bvy * dt, position[2] + bvz * dt)
+            moved_m += abs(velocity[0]) * dt
+            turned_rad += math.sqrt(ox * ox + oy * oy + oz * oz) * dt
+            t = end
+            if t >= t1:
+                break
+        return position, orientation, moved_m, turned_rad
+
+    def _prune(self) -> None:
+        """Drop commands that ended before the newest stamp."""
+        commands, stamp = self._commands, self._stamp_s
+        while len(commands) > 1 and commands[1][0] <= stamp:
+            commands.popleft()
+
+    def update(self, stamp_s: float, position_m, orientation_xyzw, now_s: float | None = None):
+        """Use the frame ``(stamp_s, pose)`` and predict the pose at ``now_s``.
+
+        Parameters
+        ----------
+        stamp_s : float
+            Time the pose was true [s].
+        position_m : tuple of 3 floats
+            Measured world position [m].
+        orientation_xyzw : tuple of 4 floats
+            Measured world-from-body unit quaternion.
+        now_s : float, optional
+            Time the next rates will act [s]; default ``stamp_s + latency_s`` (the fixed
+            latency, else 0).
+
+        Returns
+        -------
+        Estimate
+        """
+        params = self._params
+        if now_s is None:
+            now_s = stamp_s + params.latency_s
+        accepted = self._stamp_s is None or stamp_s > self._stamp_s
+        if not accepted:
+            self.rejected += 1
+        elif self._stamp_s is None:
+            self._stamp_s = stamp_s
+            self._restart(tuple(position_m), tuple(orientation_xyzw))
+        else:
+            self._correct(stamp_s, tuple(position_m), tuple(orientation_xyzw))
+        if accepted:
+            latency = now_s - stamp_s
+            if self._latency_s is None:
+                self._latency_s = latency
+            else:
+                self._latency_s += _AVERAGE_WEIGHT * (latency - self._latency_s)
+            self._prune()
+        position, orientation, _, _ = self._propagate(
+            self._position, self._orientation, self._stamp_s, now_s
+        )
+        return Estimate(
+            position,
+            orientation,
+            now_s,
+            self.latency_s,
+            self.pose_rate_hz,
+            self._innovation[0],
+            self._innovation[1],
+            accepted,
+        )
+
+    def _correct(self, stamp_s: float, measured_position: tuple, measured_orientation: tuple):
+        """Predict the state to ``stamp_s`` and correct it with the measurement."""
+        dt = stamp_s - self._stamp_s
+        period = self._period_s
+        self._period_s = dt if period is None else period + _AVERAGE_WEIGHT * (dt - period)
+        position, orientation, moved_m, turned_rad = self._propagate(
+            self._position, self._orientation, self._stamp_s, stamp_s
+        )
+        uncertainty = self._params.model_uncertainty
+        s_position = self._position_filter.predict(dt, (uncertainty * moved_m) ** 2)
+        s_angle = self._angle_filter.predict(dt, (uncertainty * turned_rad) ** 2)
+        ex, ey, ez = (m - p for m, p in zip(measured_position, position))
+        rx, ry, rz = _rotation_residual(orientation, measured_orientation)
+        e2, r2 = ex * ex + ey * ey + ez * ez, rx * rx + ry * ry + rz * rz
+        self._innovation = (math.sqrt(e2), math.sqrt(r2))
+        self._stamp_s = stamp_s
+        if e2 > _GATE_SIGMAS**2 * s_position or r2 > _GATE_SIGMAS**2 * s_angle:
+            # Far outside what the model explains (a push, a reset, a jump): start over here.
+            self.restarts += 1
+            self._restart(measured_position, measured_orientation)
+            return
+        k_p, k_v = self._position_filter.update()
+        k_a, k_w = self._angle_filter.update()
+        self._position = (position[0] + k_p * ex, position[1] + k_p * ey, position[2] + k_p * ez)
+        correction = _quat_multiply(orientation, _quat_exp(k_a * rx, k_a * ry, k_a * rz))
+        norm = math.sqrt(sum(c * c for c in correction))
+        self._orientation = tuple(c / norm for c in correction)
+        bvx, bvy, bvz = self._velocity_bias
+        self._velocity_bias = (bvx + k_v * ex, bvy + k_v * ey, bvz + k_v * ez)
+        box, boy, boz = self._omega_bias
+        self._omega_bias = (box + k_w * rx, boy + k_w * ry, boz + k_w * rz)
+
+    def _restart(self, position: tuple, orientation: tuple) -> None:
+        """Set the state to a measurement, biases zero."""
+        self._position, self._orientation = position, orientation
+        self._velocity_bias = (0.0, 0.0, 0.0)
+        self._omega_bias = (0.0, 0.0, 0.0)
+        self._position_filter.restart()
+        self._angle_filter.restart()
