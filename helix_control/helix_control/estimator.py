@@ -11,6 +11,9 @@ present, exact pose. :class:`PoseEstimator` closes that gap:
   through :func:`helix_core.kinematics.rigid_step_floats`, the same exact kinematics as the
   plant, plus an estimated constant twist bias (body angular velocity, world velocity) that
   absorbs a constant disturbance or flow.
+- Two scalar Kalman filters estimate the scales of the actual to the nominal translation and
+  rotation (thrust efficiency: the robot turns 20 % faster than the model says) from the
+  innovation along the commanded motion; the prediction uses them.
 - At each stamp it corrects the prediction with the measurement: an error-state Kalman filter
   on SO(3) x R3 with a constant-bias model per axis. The position and the body rotation-vector
   errors each use one 2-state ``(error, bias)`` filter shared by their three axes (the noise
@@ -54,8 +57,9 @@ class EstimatorParams:
     angle_noise_rad : float
         Assumed std of the measured orientation, per body axis [rad] (> 0).
     model_uncertainty : float
-        Relative error of the nominal model (thrust efficiency): the prediction's std grows by
-        this times the commanded motion over the interval [-] (>= 0).
+        Relative error of single helices that the twist scales do not explain (one weak
+        helix): the prediction's std grows by this times the motion the helices' activity
+        ``sum |w_i| dt`` could cause [-] (>= 0).
     position_process_mps : float
         Position random walk [m/sqrt(s)] (>= 0): what the model does not explain.
     angle_process_radps : float
@@ -69,17 +73,23 @@ class EstimatorParams:
         0 = measure it from the stamps.
     pose_rate_hz : float
         Fixed pose rate [Hz]; 0 = measure it from the stamps.
+    scale_std : float
+        Prior std of the translation and rotation scales (actual / nominal twist) [-].
+    scale_process_per_sqrt_s : float
+        Random walk of the scales [1/sqrt(s)].
     """
 
     position_noise_m: float = 2.0e-6
     angle_noise_rad: float = 2.0e-3
-    model_uncertainty: float = 0.25
-    position_process_mps: float = 2.0e-6
-    angle_process_radps: float = 2.0e-3
-    bias_process_mps2: float = 2.0e-6
-    bias_process_radps2: float = 0.02
+    model_uncertainty: float = 0.03
+    position_process_mps: float = 2.0e-7
+    angle_process_radps: float = 2.0e-4
+    bias_process_mps2: float = 2.0e-7
+    bias_process_radps2: float = 2.0e-3
     latency_s: float = 0.0
     pose_rate_hz: float = 0.0
+    scale_std: float = 0.3
+    scale_process_per_sqrt_s: float = 0.003
 
 
 class _AxisFilter:
@@ -114,6 +124,31 @@ class _AxisFilter:
         self.p_ee *= 1.0 - k_e
         self.p_eb *= 1.0 - k_e
         return k_e, k_b
+
+
+class _ScaleFilter:
+    """Scalar Kalman filter of a twist scale (actual / nominal motion), random-walk model."""
+
+    __slots__ = ("variance", "process")
+
+    def __init__(self, std: float, process: float):
+        self.variance = std * std
+        self.process = process * process
+
+    def update(
+        self, dt_s: float, regressor: tuple, innovation: tuple, noise_variance: float
+    ) -> float:
+        """The scale change that explains ``innovation`` along ``regressor`` (the commanded
+        motion at scale 1, over ``dt_s``), given ``noise_variance`` per axis of the
+        innovation."""
+        self.variance += self.process * dt_s
+        h2 = sum(c * c for c in regressor)
+        if h2 == 0.0:
+            return 0.0
+        projected = sum(i * c for i, c in zip(innovation, regressor))  # h * innovation
+        gain = self.variance / (h2 * self.variance + noise_variance)
+        self.variance *= noise_variance / (h2 * self.variance + noise_variance)
+        return gain * projected
 
 
 def _quat_multiply(a: tuple, b: tuple) -> tuple[float, float, float, float]:
@@ -166,6 +201,9 @@ class Estimate:
         [rad] at the frame's stamp.
     accepted : bool
         False if the frame was ignored (out of order or repeated).
+    stamp_position_m, stamp_orientation_xyzw : tuple
+        The filtered pose at the newest stamp (what the sensor has seen, without the
+        prediction over the latency).
     """
 
     position_m: tuple
@@ -176,6 +214,8 @@ class Estimate:
     innovation_m: float
     innovation_rad: float
     accepted: bool
+    stamp_position_m: tuple = (0.0, 0.0, 0.0)
+    stamp_orientation_xyzw: tuple = (0.0, 0.0, 0.0, 1.0)
 
 
 class PoseEstimator:
@@ -207,7 +247,10 @@ class PoseEstimator:
         self._orientation = (0.0, 0.0, 0.0, 1.0)
         self._velocity_bias = (0.0, 0.0, 0.0)
         self._omega_bias = (0.0, 0.0, 0.0)
-        # (time the rates start acting [s], body velocity, body angular velocity, rate sum).
+        self._scale_v = self._scale_w = 1.0
+        self._scale_v_filter = _ScaleFilter(params.scale_std, params.scale_process_per_sqrt_s)
+        self._scale_w_filter = _ScaleFilter(params.scale_std, params.scale_process_per_sqrt_s)
+        # (time the rates start acting [s], body velocity, body angular velocity, sum |w_i|).
         self._commands: deque[tuple[float, tuple, tuple]] = deque()
         self._latency_s: float | None = None
         self._period_s: float | None = None
@@ -242,39 +285,57 @@ class PoseEstimator:
         commands = self._commands
         while commands and commands[-1][0] >= t_s:
             commands.pop()  # a command for the same time (or an earlier clock) replaces it
-        commands.append((t_s, *body_twist_floats(w1, w2, w3, self._plant)))
+        velocity, omega = body_twist_floats(w1, w2, w3, self._plant)
+        commands.append((t_s, velocity, omega, abs(w1) + abs(w2) + abs(w3)))
 
     def _propagate(self, position, orientation, t0: float, t1: float):
-        """The pose at ``t1`` from the pose at ``t0`` under the commanded rates and the bias;
-        also the commanded motion over the interval (translation [m], rotation [rad])."""
+        """The pose at ``t1`` from the pose at ``t0`` under the commanded rates, the estimated
+        twist scales and the bias.
+
+        Also returns the regressors of the scales (the commanded displacement [m, world] and
+        rotation vector [rad, body] at scale 1) and the helix activity ``sum |w_i| dt``
+        [Hz s] over the interval.
+        """
         bvx, bvy, bvz = self._velocity_bias
         box, boy, boz = self._omega_bias
-        moved_m = turned_rad = 0.0
+        scale_v, scale_w = self._scale_v, self._scale_w
+        dpx = dpy = dpz = drx = dry = drz = activity = 0.0
         commands = self._commands
         count = len(commands)
         t = t0
         # Before the first command the helices are still; then each command until the next.
         for index in range(-1, count):
             if index < 0:
-                velocity, omega = (0.0, 0.0, 0.0), (0.0, 0.0, 0.0)
+                velocity, omega, rate_sum = (0.0, 0.0, 0.0), (0.0, 0.0, 0.0), 0.0
             else:
-                velocity, omega = commands[index][1], commands[index][2]
+                _, velocity, omega, rate_sum = commands[index]
             end = commands[index + 1][0] if index + 1 < count else math.inf
             end = min(end, t1)
             dt = end - t
             if dt <= 0.0:
                 continue
             ox, oy, oz = omega
-            position, orientation = rigid_step_floats(
-                position, orientation, velocity, (ox + box, oy + boy, oz + boz), dt
+            x0, y0, z0 = position
+            moved, orientation = rigid_step_floats(
+                position,
+                orientation,
+                velocity,
+                (scale_w * ox + box, scale_w * oy + boy, scale_w * oz + boz),
+                dt,
             )
-            position = (position[0] + bvx * dt, position[1] + bvy * dt, position[2] + bvz * dt)
-            moved_m += abs(velocity[0]) * dt
-            turned_rad += math.sqrt(ox * ox + oy * oy + oz * oz) * dt
+            ux, uy, uz = moved[0] - x0, moved[1] - y0, moved[2] - z0
+            position = (
+                x0 + scale_v * ux + bvx * dt,
+                y0 + scale_v * uy + bvy * dt,
+                z0 + scale_v * uz + bvz * dt,
+            )
+            dpx, dpy, dpz = dpx + ux, dpy + uy, dpz + uz
+            drx, dry, drz = drx + ox * dt, dry + oy * dt, drz + oz * dt
+            activity += rate_sum * dt
             t = end
             if t >= t1:
                 break
-        return position, orientation, moved_m, turned_rad
+        return position, orientation, (dpx, dpy, dpz), (drx, dry, drz), activity
 
     def _prune(self) -> None:
         """Drop commands that ended before the newest stamp."""
@@ -319,7 +380,7 @@ class PoseEstimator:
             else:
                 self._latency_s += _AVERAGE_WEIGHT * (latency - self._latency_s)
             self._prune()
-        position, orientation, _, _ = self._propagate(
+        position, orientation, _, _, _ = self._propagate(
             self._position, self._orientation, self._stamp_s, now_s
         )
         return Estimate(
@@ -331,19 +392,25 @@ class PoseEstimator:
             self._innovation[0],
             self._innovation[1],
             accepted,
+            self._position,
+            self._orientation,
         )
 
     def _correct(self, stamp_s: float, measured_position: tuple, measured_orientation: tuple):
-        """Predict the state to ``stamp_s`` and correct it with the measurement."""
+        """Predict the state to ``stamp_s`` and correct it with the measurement: first the
+        twist scales (least squares along the commanded motion), then the error state."""
         dt = stamp_s - self._stamp_s
         period = self._period_s
         self._period_s = dt if period is None else period + _AVERAGE_WEIGHT * (dt - period)
-        position, orientation, moved_m, turned_rad = self._propagate(
+        position, orientation, displacement, rotation, activity = self._propagate(
             self._position, self._orientation, self._stamp_s, stamp_s
         )
-        uncertainty = self._params.model_uncertainty
-        s_position = self._position_filter.predict(dt, (uncertainty * moved_m) ** 2)
-        s_angle = self._angle_filter.predict(dt, (uncertainty * turned_rad) ** 2)
+        params, plant = self._params, self._plant
+        # What a mismatch of single helices could add beyond the scales [m], [rad].
+        unexplained_m = params.model_uncertainty * plant.c1_m_per_s_per_hz * activity
+        unexplained_rad = params.model_uncertainty * 2.0 * plant.c3 * activity
+        s_position = self._position_filter.predict(dt, unexplained_m * unexplained_m)
+        s_angle = self._angle_filter.predict(dt, unexplained_rad * unexplained_rad)
         ex, ey, ez = (m - p for m, p in zip(measured_position, position))
         rx, ry, rz = _rotation_residual(orientation, measured_orientation)
         e2, r2 = ex * ex + ey * ey + ez * ez, rx * rx + ry * ry + rz * rz
@@ -354,6 +421,13 @@ class PoseEstimator:
             self.restarts += 1
             self._restart(measured_position, measured_orientation)
             return
+        # Scales: the innovation along the commanded motion, per unit of it.
+        step = self._scale_v_filter.update(dt, displacement, (ex, ey, ez), s_position)
+        self._scale_v += step
+        ex, ey, ez = (e - step * d for e, d in zip((ex, ey, ez), displacement))
+        step = self._scale_w_filter.update(dt, rotation, (rx, ry, rz), s_angle)
+        self._scale_w += step
+        rx, ry, rz = (r - step * d for r, d in zip((rx, ry, rz), rotation))
         k_p, k_v = self._position_filter.update()
         k_a, k_w = self._angle_filter.update()
         self._position = (position[0] + k_p * ex, position[1] + k_p * ey, position[2] + k_p * ez)
@@ -366,7 +440,8 @@ class PoseEstimator:
         self._omega_bias = (box + k_w * rx, boy + k_w * ry, boz + k_w * rz)
 
     def _restart(self, position: tuple, orientation: tuple) -> None:
-        """Set the state to a measurement, biases zero."""
+        """Set the state to a measurement, biases zero (the scales are kept: they are a
+        property of the robot, not of its pose)."""
         self._position, self._orientation = position, orientation
         self._velocity_bias = (0.0, 0.0, 0.0)
         self._omega_bias = (0.0, 0.0, 0.0)

@@ -133,9 +133,10 @@ class MissionParams:
     switch_angle_rad: float = math.radians(6.0)
     switch_hysteresis_rad: float = math.radians(0.5)
     estimator: str = "kalman"
+    hold_gain_hz_per_m: float = 5.0e5
     estimator_position_noise_m: float = 2.0e-6
     estimator_angle_noise_rad: float = 2.0e-3
-    estimator_model_uncertainty: float = 0.25
+    estimator_model_uncertainty: float = 0.03
     estimator_latency_s: float = 0.0
     estimator_pose_rate_hz: float = 0.0
 
@@ -303,6 +304,14 @@ MISSION_PARAMETERS: tuple[MissionParamSpec, ...] = (
         "pose estimator in front of the laws: kalman (latency compensation and filtering with "
         "the nominal model) or none (use each pose as it comes)",
         choices=ESTIMATORS,
+    ),
+    _spec(
+        "hold_gain_hz_per_m",
+        "Hz/m",
+        "with the estimator: ORIENT holds the position along body +X with this common rate "
+        "per metre (0 = off; a weak helix makes a pure rotation swim)",
+        bounds=(0.0, 1.0e8),
+        low_inclusive=True,
     ),
     _spec(
         "estimator_position_noise_m",
@@ -476,6 +485,7 @@ class Mission:
         self._last_time_s: float | None = None
         self._last_now_s: float | None = None
         self._estimate_figures = (0.0, 0.0, 0.0, 0.0)
+        self._seen_pose: tuple | None = None
 
     def _build_estimator(self) -> PoseEstimator | None:
         if self._params.estimator == "none":
@@ -621,6 +631,7 @@ class Mission:
             )
             (px, py, pz), (qx, qy, qz, qw) = estimate.position_m, estimate.orientation_xyzw
             norm = 1.0
+            self._seen_pose = (estimate.stamp_position_m, estimate.stamp_orientation_xyzw)
             self._estimate_figures = (
                 estimate.latency_s,
                 estimate.pose_rate_hz,
@@ -646,6 +657,19 @@ class Mission:
             )
         axes = quat_to_axes((qx / norm, qy / norm, qz / norm, qw / norm))
         return self._step(dt_s, (px, py, pz), axes)
+
+    def _approach_seen_within(self, angle_tolerance_rad: float) -> bool:
+        """With the estimator: was the approach within ``angle_tolerance_rad`` already at the
+        newest stamp, by the filtered (not predicted) pose? HOLD is only declared when the
+        sensor has seen it too: the prediction over the latency carries the model's error,
+        the filtered pose does not."""
+        seen = self._seen_pose
+        if seen is None:
+            return True
+        x_axis = quat_to_axes(seen[1])[0]
+        return heading_error_unchecked(x_axis, tuple(self.goal.approach.tolist())) <= (
+            angle_tolerance_rad
+        )
 
     def _step(self, dt_s: float, position: tuple, axes: tuple) -> MissionOutput:
         """One step toward the goal; ``position`` [m] and the body ``axes`` (world
@@ -675,11 +699,21 @@ class Mission:
                     (0.0, 0.0, 0.0), "none", approach_error, distance, (0.0, 0.0, 0.0), (0.0, 0.0)
                 )
             if stage == Stage.ORIENT:
-                if approach_error <= angle_tolerance_rad:
+                if approach_error <= angle_tolerance_rad and self._approach_seen_within(
+                    angle_tolerance_rad
+                ):
                     self._enter(Stage.HOLD)
                     continue
                 errors = helix_errors_unchecked(axes, approach)
                 rates = self._law.update(errors, dt_s)
+                if params.hold_gain_hz_per_m > 0.0 and self._estimator is not None:
+                    # Hold the position along body +X while turning: a weak helix makes a
+                    # "pure" rotation swim; the common rate cancels it (the law's rates keep
+                    # their zero sum, scaled down only if the limit needs it).
+                    along = delta[0] * x_axis[0] + delta[1] * x_axis[1] + delta[2] * x_axis[2]
+                    rates = saturate_about(
+                        params.hold_gain_hz_per_m * along, rates, params.omega_max_hz
+                    )
                 return self._output(
                     rates, self._law.active, approach_error, distance, errors, self._law.gains
                 )

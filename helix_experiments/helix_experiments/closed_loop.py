@@ -160,6 +160,23 @@ def _true_approach_error(orientation: tuple, target: tuple) -> tuple[tuple, floa
     return approach, heading_error_unchecked(approach, target)
 
 
+def _trace(rows: list[tuple]) -> Trace:
+    """The trace of ``(time, true position, true approach, true error, step)`` rows."""
+    steps = [row[4] for row in rows]
+    return Trace(
+        time_s=[row[0] for row in rows],
+        position_m=[row[1] for row in rows],
+        approach=[row[2] for row in rows],
+        rates_hz=[step.rates_hz for step in steps],
+        heading_error_rad=[step.heading_error_rad for step in steps],
+        approach_error_rad=[row[3] for row in rows],
+        kp=[step.kp for step in steps],
+        ki=[step.ki for step in steps],
+        stage=[step.stage for step in steps],
+        law=[step.law for step in steps],
+    )
+
+
 def run_closed_loop(
     plant: Plant,
     controller,
@@ -192,19 +209,7 @@ def run_closed_loop(
     sensor = plant.sensor if sensor is None else sensor
     target = controller.target
     rates = (0.0, 0.0, 0.0)
-    trace = Trace()
-    rows = (
-        trace.time_s,
-        trace.position_m,
-        trace.approach,
-        trace.rates_hz,
-        trace.heading_error_rad,
-        trace.approach_error_rad,
-        trace.kp,
-        trace.ki,
-        trace.stage,
-        trace.law,
-    )
+    rows: list[tuple] = []
     below_since: float | None = None
     end_s = float(duration_s)
     while True:
@@ -220,33 +225,18 @@ def run_closed_loop(
             )
             rates = step.rates_hz
             approach, error = _true_approach_error(orientation, target)
-            for column, value in zip(
-                rows,
-                (
-                    now,
-                    position,
-                    approach,
-                    rates,
-                    step.heading_error_rad,
-                    error,
-                    step.kp,
-                    step.ki,
-                    step.stage,
-                    step.law,
-                ),
-            ):
-                column.append(value)
+            rows.append((now, position, approach, error, step))
             if step.done:
-                return trace
+                return _trace(rows)
             if stop_band_rad is not None:
                 if error < stop_band_rad:
                     below_since = now if below_since is None else below_since
                     if now - below_since >= stop_hold_s:
-                        return trace
+                        return _trace(rows)
                 else:
                     below_since = None
         if now >= end_s - _TIME_EPS_S:
-            return trace
+            return _trace(rows)
         next_s = sensor.next_capture_s
         release_s = sensor.next_release_s
         if release_s is not None and release_s < next_s:

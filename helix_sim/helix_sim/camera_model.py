@@ -259,16 +259,17 @@ class CameraModel:
         """
         try:
             stamp_s = float(stamp_s)
+            position = tuple(float(c) for c in position_m)
+            orientation = tuple(float(c) for c in orientation_xyzw)
         except (TypeError, ValueError):
-            stamp_s = math.nan
+            stamp_s, position, orientation = math.nan, (), ()
         if not math.isfinite(stamp_s):
             raise ValueError(f"stamp_s must be finite, got {stamp_s!r}")
-        position = np.array(position_m, dtype=float)
-        if position.shape != (3,) or not np.all(np.isfinite(position)):
+        if len(position) != 3 or not all(map(math.isfinite, position)):
             raise ValueError(f"position_m must be 3 finite numbers, got {position_m!r}")
-        orientation = np.array(orientation_xyzw, dtype=float)
-        if orientation.shape != (4,) or not abs(float(orientation @ orientation) - 1.0) <= 1e-12:
-            orientation = quat_normalize(orientation_xyzw)  # raises for a zero or bad one
+        x, y, z, w = orientation if len(orientation) == 4 else (math.nan,) * 4
+        if not abs(x * x + y * y + z * z + w * w - 1.0) <= 1e-12:
+            orientation = tuple(quat_normalize(orientation_xyzw).tolist())  # raises if bad
         if stamp_s <= self._last_stamp_s:
             return None
         self._last_stamp_s = stamp_s
@@ -281,11 +282,10 @@ class CameraModel:
             self._grid_index += 1
         return self._take(stamp_s, position, orientation)
 
-    def _take(self, stamp_s: float, position: np.ndarray, orientation: np.ndarray) -> Frame | None:
+    def _take(self, stamp_s: float, position: tuple, orientation: tuple) -> Frame | None:
         sensor = self._sensor
         self.counts.taken += 1
-        position_noise = self._noise_rng.standard_normal(3)
-        angle_noise = self._noise_rng.standard_normal(3)
+        noise = self._noise_rng.standard_normal(6)
         latency = self._latency_rng.uniform(
             sensor.latency_s - sensor.latency_jitter_s, sensor.latency_s + sensor.latency_jitter_s
         )
@@ -296,15 +296,16 @@ class CameraModel:
         if dropped:
             self.counts.dropped += 1
             return None
+        position_array = np.array(position)
         if sensor.position_noise_m > 0.0:
-            position = position + sensor.position_noise_m * position_noise
+            position_array += sensor.position_noise_m * noise[:3]
         if sensor.angle_noise_rad > 0.0:
             orientation = quat_normalize(
-                quat_multiply(orientation, quat_from_rotvec(sensor.angle_noise_rad * angle_noise))
+                quat_multiply(orientation, quat_from_rotvec(sensor.angle_noise_rad * noise[3:]))
             )
         release = max(stamp_s + max(latency, 0.0), self._last_release_s)
         self._last_release_s = release
-        frame = Frame(stamp_s, release, position.copy(), orientation.copy())
+        frame = Frame(stamp_s, release, position_array, np.array(orientation))
         self._in_flight.append(frame)
         return frame
 

@@ -1,0 +1,143 @@
+"""The pose estimator: exact prediction with the nominal model, noise reduction, dropped,
+late and out-of-order frames, latency and rate measurement, restart on a jump."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+from numpy.testing import assert_allclose
+
+from helix_control.estimator import EstimatorParams, PoseEstimator
+from helix_control.mission import Goal, Mission, MissionParams, Stage
+from helix_core.kinematics import PlantParams
+from helix_sim.params import config_from_overrides
+from helix_sim.plant import Plant
+
+START = (0.0, 0.0, 0.0, 1.0)
+
+
+def _rates(k: int) -> tuple[float, float, float]:
+    """A command that changes every step (turning and swimming)."""
+    return (30.0 + 15.0 * math.sin(0.3 * k), -10.0 + 5.0 * k % 7, 20.0 * math.cos(0.2 * k))
+
+
+def _pose(plant: Plant):
+    position, orientation = plant.pose_floats
+    return position, orientation
+
+
+def test_prediction_over_the_latency_is_exact_with_the_nominal_model():
+    """Perfect frames 50-110 ms old, commands every 10 ms: the prediction is the truth now."""
+    plant = Plant(config_from_overrides({}))
+    estimator = PoseEstimator(PlantParams())
+    stamps = {}
+    worst_m = worst_rad = 0.0
+    for k in range(200):
+        stamps[k] = (plant.time_s, *_pose(plant))
+        now = plant.time_s
+        if k >= 12 and k % 3 == 0:
+            # A frame whose latency grows (late frames) and with gaps (drops).
+            age = 5 + (k % 7)
+            stamp, position, orientation = stamps[k - age]
+            estimate = estimator.update(stamp, position, orientation, now)
+            true_position, true_orientation = _pose(plant)
+            worst_m = max(
+                worst_m, float(np.linalg.norm(np.subtract(estimate.position_m, true_position)))
+            )
+            dot = abs(float(np.dot(estimate.orientation_xyzw, true_orientation)))
+            worst_rad = max(worst_rad, 2.0 * math.acos(min(1.0, dot)))
+        rates = _rates(k)
+        estimator.command(now, rates)
+        plant.step(rates, 0.01)
+    assert worst_m < 1e-12
+    assert worst_rad < 1e-7  # acos near 1: 1e-7 rad is the resolution of this check
+
+
+def test_noise_is_reduced_on_a_still_robot():
+    rng = np.random.default_rng(3)
+    estimator = PoseEstimator(PlantParams())
+    errors_rad, errors_m, raw_rad = [], [], []
+    for k in range(300):
+        stamp = k / 30.0
+        noise = 2e-3 * rng.standard_normal(3)
+        angle = float(np.linalg.norm(noise))
+        axis = noise / angle
+        measured = (*(math.sin(0.5 * angle) * axis), math.cos(0.5 * angle))
+        position = tuple(2e-6 * rng.standard_normal(3))
+        estimate = estimator.update(stamp, position, measured, stamp + 0.05)
+        estimator.command(stamp + 0.05, (0.0, 0.0, 0.0))
+        if k >= 100:
+            w = min(1.0, abs(estimate.orientation_xyzw[3]))
+            errors_rad.append(2.0 * math.acos(w))
+            errors_m.append(float(np.linalg.norm(estimate.position_m)))
+            raw_rad.append(angle)
+    # At least three times less noise than each frame has (30 Hz, still robot).
+    assert np.sqrt(np.mean(np.square(errors_rad))) < np.sqrt(np.mean(np.square(raw_rad))) / 3.0
+    assert np.sqrt(np.mean(np.square(errors_m))) < 2e-6 * math.sqrt(3.0) / 3.0
+
+
+def test_a_constant_disturbance_is_learned_as_a_bias():
+    """0.05 rad/s about body pitch, helices still: the prediction 100 ms ahead converges."""
+    config = config_from_overrides({"disturbance_omega_radps": (0.0, 0.05, 0.0)})
+    plant = Plant(config)
+    estimator = PoseEstimator(PlantParams())
+    history = []
+    for k in range(400):
+        history.append((plant.time_s, *_pose(plant)))
+        if k % 10 == 0 and k >= 30:
+            stamp, position, orientation = history[k - 10]
+            estimate = estimator.update(stamp, position, orientation, plant.time_s)
+            dot = abs(float(np.dot(estimate.orientation_xyzw, plant.pose_floats[1])))
+            error_rad = 2.0 * math.acos(min(1.0, dot))
+        estimator.command(plant.time_s, (0.0, 0.0, 0.0))
+        plant.step((0.0, 0.0, 0.0), 0.01)
+    assert error_rad < 2e-4  # without the bias: 0.05 rad/s x 0.1 s = 5e-3 rad
+
+
+def test_out_of_order_and_repeated_frames_are_ignored():
+    estimator = PoseEstimator(PlantParams())
+    estimator.update(1.0, (1e-3, 0.0, 0.0), START, 1.05)
+    newer = estimator.update(1.1, (1e-3, 0.0, 0.0), START, 1.15)
+    old = estimator.update(1.05, (5e-3, 0.0, 0.0), START, 1.16)
+    repeated = estimator.update(1.1, (5e-3, 0.0, 0.0), START, 1.17)
+    assert newer.accepted and not old.accepted and not repeated.accepted
+    assert estimator.rejected == 2
+    assert_allclose(old.position_m, newer.position_m, atol=1e-15)
+    assert estimator.stamp_s == 1.1
+
+
+def test_latency_and_pose_rate_are_measured_and_can_be_fixed():
+    estimator = PoseEstimator(PlantParams())
+    for k in range(100):
+        stamp = k / 30.0
+        estimate = estimator.update(stamp, (0.0, 0.0, 0.0), START, stamp + 0.05)
+    assert estimate.latency_s == pytest.approx(0.05, abs=1e-9)
+    assert estimate.pose_rate_hz == pytest.approx(30.0, rel=1e-6)
+    fixed = PoseEstimator(PlantParams(), EstimatorParams(latency_s=0.02, pose_rate_hz=60.0))
+    estimate = fixed.update(0.0, (0.0, 0.0, 0.0), START)
+    assert estimate.time_s == pytest.approx(0.02)
+    assert (estimate.latency_s, estimate.pose_rate_hz) == (0.02, 60.0)
+
+
+def test_a_jump_restarts_the_filter_at_the_measurement():
+    estimator = PoseEstimator(PlantParams())
+    for k in range(50):
+        estimator.update(k / 30.0, (0.0, 0.0, 0.0), START, k / 30.0)
+    estimate = estimator.update(50 / 30.0, (1e-3, 0.0, 0.0), START, 50 / 30.0)
+    assert estimator.restarts == 1
+    assert_allclose(estimate.position_m, (1e-3, 0.0, 0.0))
+    assert estimate.innovation_m == pytest.approx(1e-3)
+
+
+def test_mission_with_the_estimator_copes_with_old_stamps_and_reports_its_figures():
+    mission = Mission()
+    mission.set_goal(Goal([0.01, 0.0, 0.0], [1.0, 0.0, 0.0]))
+    first = mission.update(1.0, [0, 0, 0], START, now_s=1.05)
+    late = mission.update(0.9, [0, 0, 0], START, now_s=1.06)
+    assert first.stage == late.stage == Stage.SWIM
+    assert late.latency_s == pytest.approx(0.05)
+    backwards = mission.update(1.0, [0, 0, 0], START, now_s=1.055)
+    assert backwards.stage == Stage.FAULT and "not increasing" in backwards.fault_reason
+    assert Mission(MissionParams(estimator="none")).estimator is None
