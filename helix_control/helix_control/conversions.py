@@ -80,4 +80,8 @@ def state_to_msg(output: MissionOutput, stamp, frame_id: str) -> ControllerState
     msg.ki = float(output.ki)
     msg.rates_hz = [float(v) for v in output.rates_hz]
     msg.fault_reason = str(output.fault_reason)
+    msg.estimated_latency_s = float(output.latency_s)
+    msg.pose_rate_hz = float(output.pose_rate_hz)
+    msg.innovation_position_m = float(output.innovation_m)
+    msg.innovation_angle_rad = float(output.innovation_rad)
     return msg

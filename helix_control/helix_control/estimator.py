@@ -142,10 +142,12 @@ class _ScaleFilter:
         motion at scale 1, over ``dt_s``), given ``noise_variance`` per axis of the
         innovation."""
         self.variance += self.process * dt_s
-        h2 = sum(c * c for c in regressor)
+        hx, hy, hz = regressor
+        h2 = hx * hx + hy * hy + hz * hz
         if h2 == 0.0:
             return 0.0
-        projected = sum(i * c for i, c in zip(innovation, regressor))  # h * innovation
+        ix, iy, iz = innovation
+        projected = ix * hx + iy * hy + iz * hz  # h * innovation
         gain = self.variance / (h2 * self.variance + noise_variance)
         self.variance *= noise_variance / (h2 * self.variance + noise_variance)
         return gain * projected
@@ -411,7 +413,8 @@ class PoseEstimator:
         unexplained_rad = params.model_uncertainty * 2.0 * plant.c3 * activity
         s_position = self._position_filter.predict(dt, unexplained_m * unexplained_m)
         s_angle = self._angle_filter.predict(dt, unexplained_rad * unexplained_rad)
-        ex, ey, ez = (m - p for m, p in zip(measured_position, position))
+        mx, my, mz = measured_position
+        ex, ey, ez = mx - position[0], my - position[1], mz - position[2]
         rx, ry, rz = _rotation_residual(orientation, measured_orientation)
         e2, r2 = ex * ex + ey * ey + ez * ez, rx * rx + ry * ry + rz * rz
         self._innovation = (math.sqrt(e2), math.sqrt(r2))
@@ -424,16 +427,20 @@ class PoseEstimator:
         # Scales: the innovation along the commanded motion, per unit of it.
         step = self._scale_v_filter.update(dt, displacement, (ex, ey, ez), s_position)
         self._scale_v += step
-        ex, ey, ez = (e - step * d for e, d in zip((ex, ey, ez), displacement))
+        ex, ey, ez = (
+            ex - step * displacement[0],
+            ey - step * displacement[1],
+            ez - step * displacement[2],
+        )
         step = self._scale_w_filter.update(dt, rotation, (rx, ry, rz), s_angle)
         self._scale_w += step
-        rx, ry, rz = (r - step * d for r, d in zip((rx, ry, rz), rotation))
+        rx, ry, rz = rx - step * rotation[0], ry - step * rotation[1], rz - step * rotation[2]
         k_p, k_v = self._position_filter.update()
         k_a, k_w = self._angle_filter.update()
         self._position = (position[0] + k_p * ex, position[1] + k_p * ey, position[2] + k_p * ez)
-        correction = _quat_multiply(orientation, _quat_exp(k_a * rx, k_a * ry, k_a * rz))
-        norm = math.sqrt(sum(c * c for c in correction))
-        self._orientation = tuple(c / norm for c in correction)
+        cx, cy, cz, cw = _quat_multiply(orientation, _quat_exp(k_a * rx, k_a * ry, k_a * rz))
+        inverse = 1.0 / math.sqrt(cx * cx + cy * cy + cz * cz + cw * cw)
+        self._orientation = (cx * inverse, cy * inverse, cz * inverse, cw * inverse)
         bvx, bvy, bvz = self._velocity_bias
         self._velocity_bias = (bvx + k_v * ex, bvy + k_v * ey, bvz + k_v * ez)
         box, boy, boz = self._omega_bias

@@ -89,16 +89,35 @@ class Step:
 
 class MissionController:
     """The staged mission (:class:`helix_control.mission.Mission`) toward ``goal``; done at
-    HOLD or FAULT."""
+    FAULT, or once HOLD has lasted ``hold_for_s`` [s] (0: at the first HOLD)."""
 
-    def __init__(self, params: MissionParams, goal: Goal, plant: PlantParams | None = None):
+    def __init__(
+        self,
+        params: MissionParams,
+        goal: Goal,
+        plant: PlantParams | None = None,
+        hold_for_s: float = 0.0,
+    ):
         self.mission = Mission(params, plant)
         self.mission.set_goal(goal)
         self.target = tuple(goal.approach.tolist())
+        self.hold_for_s = float(hold_for_s)
+        self.hold_since_s: float | None = None
+        self.stage_changes = 0
+        self._stage = self.mission.stage
 
     def update(self, stamp_s: float, position, orientation, now_s: float) -> Step:
         out = self.mission.update(stamp_s, position, orientation, now_s)
         stage = out.stage
+        if stage != self._stage:
+            self._stage, self.stage_changes = stage, self.stage_changes + 1
+        if stage == Stage.HOLD:
+            self.hold_since_s = now_s if self.hold_since_s is None else self.hold_since_s
+        else:
+            self.hold_since_s = None
+        done = stage == Stage.FAULT or (
+            self.hold_since_s is not None and now_s - self.hold_since_s >= self.hold_for_s
+        )
         return Step(
             tuple(out.rates_hz.tolist()),
             out.heading_error_rad,
@@ -106,7 +125,7 @@ class MissionController:
             out.ki,
             int(stage),
             out.law,
-            stage in (Stage.HOLD, Stage.FAULT),
+            done,
         )
 
 

@@ -37,3 +37,12 @@ float64[3] rates_hz
 
 # Why the stage is FAULT (empty otherwise).
 string fault_reason
+
+# The pose estimator in front of the laws (all 0 with estimator "none"): the sensor latency
+# it estimates from the pose stamps against its clock [s], the pose rate it gets [Hz], and
+# the size of its last correction (measured minus predicted pose at the frame's stamp) in
+# position [m] and orientation [rad].
+float64 estimated_latency_s
+float64 pose_rate_hz
+float64 innovation_position_m
+float64 innovation_angle_rad

@@ -1,11 +1,10 @@
-"""The Fig. 6 mission behind the camera model, headless (plant + camera + mission, no ROS).
+"""The Fig. 6 mission behind the camera stand-in's model, headless: the one closed loop
+(:func:`helix_experiments.closed_loop.run_closed_loop`) with the stand-in's sensor
+(:class:`helix_sim.camera_model.CameraModel` of a :class:`CameraParams`) plugged in.
 
-What the localizer guide's tables come from, and what ``test_camera_headless.py`` checks:
-the plant is stepped at ``dt_s``, the camera is offered every true pose and the mission is
-updated with each frame when the camera releases it, exactly as the graph does (the
-controller steps once per received pose; the simulator holds the last rates).
+What ``test_camera_headless.py`` checks, and a table for the localizer guide:
 
-    python tests/localizer/camera_headless.py            # the guide's tables
+    python tests/localizer/camera_headless.py
 """
 
 from __future__ import annotations
@@ -15,8 +14,9 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from helix_control.geometry import heading_error_rad
-from helix_control.mission import Goal, Mission, Stage, mission_params_from_overrides
+from helix_control.mission import Goal, mission_params_from_overrides
+from helix_core.rotations import quat_to_matrix
+from helix_experiments.closed_loop import MissionController, run_closed_loop
 from helix_sim.camera_model import CameraModel, CameraParams
 from helix_sim.params import SimConfig
 from helix_sim.plant import Plant
@@ -24,13 +24,14 @@ from helix_sim.plant import Plant
 FIG6_POSITION_M = (-0.010, -0.015, 0.020)
 FIG6_APPROACH = (4.0 / 9.0, 7.0 / 9.0, -4.0 / 9.0)
 
-#: Controller parameters for a 30 Hz camera with 20-50 ms latency (docs/localizer.md).
+#: Hand-retuned gains the camera graph test (test_camera_localizer.py) still imports; with
+#: the estimator the shipped defaults settle behind the camera (test_camera_headless.py).
 CAMERA_TUNING = {"coarse_p_gain": 100.0, "swim_gain_hz_per_m": 1.0e5, "angle_tolerance_rad": 0.005}
 
 
 @dataclass
 class Outcome:
-    """How a run ended. Errors are true ones, once HOLD has lasted ``hold_for_s``."""
+    """How a run ended. Errors are TRUE ones, once HOLD has lasted ``hold_for_s``."""
 
     held: bool
     hold_time_s: float  # sim time at which the lasting HOLD began (nan if none)
@@ -43,83 +44,33 @@ def run_mission(
     camera: CameraParams,
     controller: dict | None = None,
     *,
-    dt_s: float = 0.001,
     time_limit_s: float = 40.0,
     hold_for_s: float = 1.0,
 ) -> Outcome:
-    """Fly the Fig. 6 mission from the origin, body +X = world +X, behind ``camera``."""
+    """Fly the Fig. 6 mission from the origin, body +X = world +X, behind ``camera``, with
+    the controller's shipped defaults changed by ``controller`` (mission parameters)."""
     plant = Plant(SimConfig())
-    sensor = CameraModel(camera)
-    mission = Mission(mission_params_from_overrides(dict(controller or {})))
-    goal_position = np.array(FIG6_POSITION_M)
-    approach = np.array(FIG6_APPROACH)
-    mission.set_goal(Goal(goal_position, approach))
-    rates = np.zeros(3)
-    hold_since = None
-    changes = 0
-    stage = mission.stage
-    while plant.time_s < time_limit_s:
-        now = plant.time_s
-        sensor.offer(now, plant.position_m, plant.orientation_xyzw)
-        for frame in sensor.pop_due(now):
-            rates = mission.update(frame.stamp_s, frame.position_m, frame.orientation_xyzw).rates_hz
-        if mission.stage != stage:
-            stage, changes = mission.stage, changes + 1
-        if stage == Stage.HOLD:
-            hold_since = now if hold_since is None else hold_since
-            if now - hold_since >= hold_for_s:
-                return Outcome(
-                    True,
-                    hold_since,
-                    float(np.linalg.norm(plant.position_m - goal_position)),
-                    heading_error_rad(plant.rotation, approach),
-                    changes,
-                )
-        else:
-            hold_since = None
-        plant.step(rates, dt_s)
+    goal = Goal(np.array(FIG6_POSITION_M), np.array(FIG6_APPROACH))
+    mission = MissionController(
+        mission_params_from_overrides(dict(controller or {})), goal, hold_for_s=hold_for_s
+    )
+    run_closed_loop(plant, mission, time_limit_s, CameraModel(camera))
+    held = mission.hold_since_s is not None and plant.time_s - mission.hold_since_s >= hold_for_s
+    approach = quat_to_matrix(plant.orientation_xyzw)[:, 0]
     return Outcome(
-        False,
-        math.nan,
-        float(np.linalg.norm(plant.position_m - goal_position)),
-        heading_error_rad(plant.rotation, approach),
-        changes,
+        held,
+        mission.hold_since_s if held else math.nan,
+        float(np.linalg.norm(plant.position_m - np.array(FIG6_POSITION_M))),
+        math.acos(min(1.0, float(approach @ np.array(FIG6_APPROACH)))),
+        mission.stage_changes,
     )
 
 
-def _cell(outcome: Outcome) -> str:
-    return f"{outcome.hold_time_s:.1f} s" if outcome.held else "no HOLD in 40 s"
-
-
-def latency_table() -> str:
-    """Time to a lasting HOLD against a fixed latency, noise and drops off."""
-    latencies_ms = (0, 10, 20, 35, 50, 80, 120)
-    lines = [
-        "| controller | rate | " + " | ".join(f"{ms} ms" for ms in latencies_ms) + " |",
-        "|---|---|" + "---|" * len(latencies_ms),
-    ]
-    for name, tuning in (("defaults", {}), ("camera tuning", CAMERA_TUNING)):
-        for rate in (100.0, 30.0):
-            cells = []
-            for ms in latencies_ms:
-                camera = CameraParams(
-                    rate_hz=rate,
-                    position_noise_m=0.0,
-                    angle_noise_rad=0.0,
-                    latency_min_s=ms / 1e3,
-                    latency_max_s=ms / 1e3,
-                    drop_probability=0.0,
-                )
-                cells.append(_cell(run_mission(camera, tuning)))
-            lines.append(f"| {name} | {rate:g} Hz | " + " | ".join(cells) + " |")
-    return "\n".join(lines)
-
-
-def seeds_table(seeds=range(10)) -> str:
-    """The stand-in test's camera (30 Hz, 2 um / 2 mrad, 20-50 ms, 5 % drops), many seeds."""
-    outcomes = [run_mission(CameraParams(seed=seed), CAMERA_TUNING) for seed in seeds]
+def seeds_table(seeds=range(10), controller: dict | None = None) -> str:
+    """The stand-in's default camera (30 Hz, 2 um / 2 mrad, 20-50 ms, 5 % drops)."""
+    outcomes = [run_mission(CameraParams(seed=seed), controller) for seed in seeds]
     held = [o for o in outcomes if o.held]
-    lines = [f"camera tuning, {len(held)}/{len(outcomes)} seeds reach a lasting HOLD"]
+    lines = [f"{len(held)}/{len(outcomes)} seeds reach a HOLD that lasts 1 s"]
     if held:
         for label, values, scale, unit in (
             ("time to HOLD", [o.hold_time_s for o in held], 1.0, "s"),
@@ -128,14 +79,9 @@ def seeds_table(seeds=range(10)) -> str:
         ):
             array = np.array(values) * scale
             lines.append(f"  {label}: mean {array.mean():.3g} {unit}, max {array.max():.3g} {unit}")
-    defaults = [run_mission(CameraParams(seed=seed)) for seed in seeds]
-    lines.append(
-        f"defaults, {sum(o.held for o in defaults)}/{len(defaults)} seeds reach a lasting HOLD"
-    )
     return "\n".join(lines)
 
 
 if __name__ == "__main__":
-    print(latency_table())
-    print()
-    print(seeds_table())
+    print("shipped defaults:", seeds_table())
+    print("estimator=none:", seeds_table(controller={"estimator": "none"}))
