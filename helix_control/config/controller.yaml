@@ -61,3 +61,21 @@
     switch_angle_rad: 0.10471975511965978
     # proposed law: back to P only above switch angle + this [rad]
     switch_hysteresis_rad: 0.008726646259971648
+    # pose estimator in front of the laws: kalman (latency compensation and filtering with the nominal model) or none (use each pose as it comes)
+    estimator: "kalman"
+    # with the estimator: ORIENT holds the position along body +X with this common rate per metre (0 = off; a weak helix makes a pure rotation swim) [Hz/m]
+    hold_gain_hz_per_m: 500000.0
+    # with the estimator: gains are scaled so that the fastest loop rate x the pose period stays within this (2 = the stability bound of the sampled loop; docs/control.md)
+    schedule_sample_product: 1.0
+    # with the estimator: ... and loop rate x prediction error x latency within this
+    schedule_latency_product: 0.5
+    # estimator: assumed position noise std of the sensor, per axis [m]
+    estimator_position_noise_m: 2e-06
+    # estimator: assumed angle noise std of the sensor, per axis [rad]
+    estimator_angle_noise_rad: 0.002
+    # estimator: relative error of the nominal model (C1..C4) per unit of commanded motion
+    estimator_model_uncertainty: 0.03
+    # estimator: fixed sensor latency (0 = measure it from the pose stamps) [s]
+    estimator_latency_s: 0.0
+    # estimator: fixed pose rate (0 = measure it from the pose stamps) [Hz]
+    estimator_pose_rate_hz: 0.0

@@ -39,6 +39,7 @@ from collections import deque
 from dataclasses import dataclass
 
 from helix_core.kinematics import PlantParams, body_twist_floats, rigid_step_floats
+from helix_core.rotations import quat_to_axes
 
 #: Weight of each new sample in the latency and pose-rate averages.
 _AVERAGE_WEIGHT = 0.1
@@ -126,31 +127,46 @@ class _AxisFilter:
         return k_e, k_b
 
 
-class _ScaleFilter:
-    """Scalar Kalman filter of a twist scale (actual / nominal motion), random-walk model."""
+class _EfficiencyFilter:
+    """Kalman filter of the three helix efficiencies (actual / nominal thrust of each helix,
+    the plant's ``thrust_efficiency``), random-walk model, scalar measurement updates."""
 
-    __slots__ = ("variance", "process")
+    __slots__ = ("covariance", "process")
 
     def __init__(self, std: float, process: float):
-        self.variance = std * std
+        variance = std * std
+        self.covariance = [[variance, 0.0, 0.0], [0.0, variance, 0.0], [0.0, 0.0, variance]]
         self.process = process * process
 
-    def update(
-        self, dt_s: float, regressor: tuple, innovation: tuple, noise_variance: float
-    ) -> float:
-        """The scale change that explains ``innovation`` along ``regressor`` (the commanded
-        motion at scale 1, over ``dt_s``), given ``noise_variance`` per axis of the
-        innovation."""
-        self.variance += self.process * dt_s
-        hx, hy, hz = regressor
-        h2 = hx * hx + hy * hy + hz * hz
-        if h2 == 0.0:
-            return 0.0
-        ix, iy, iz = innovation
-        projected = ix * hx + iy * hy + iz * hz  # h * innovation
-        gain = self.variance / (h2 * self.variance + noise_variance)
-        self.variance *= noise_variance / (h2 * self.variance + noise_variance)
-        return gain * projected
+    def predict(self, dt_s: float) -> None:
+        for k in range(3):
+            self.covariance[k][k] += self.process * dt_s
+
+    def update(self, regressor: tuple, innovation: float, noise_variance: float) -> tuple:
+        """One scalar measurement ``innovation = regressor . d_efficiency + noise``; returns
+        the efficiency change."""
+        p = self.covariance
+        h0, h1, h2 = regressor
+        ph = (
+            p[0][0] * h0 + p[0][1] * h1 + p[0][2] * h2,
+            p[1][0] * h0 + p[1][1] * h1 + p[1][2] * h2,
+            p[2][0] * h0 + p[2][1] * h1 + p[2][2] * h2,
+        )
+        s = h0 * ph[0] + h1 * ph[1] + h2 * ph[2] + noise_variance
+        if s <= 0.0:
+            return (0.0, 0.0, 0.0)
+        k0, k1, k2 = ph[0] / s, ph[1] / s, ph[2] / s
+        for row, k in enumerate((k0, k1, k2)):
+            line = p[row]
+            line[0] -= k * ph[0]
+            line[1] -= k * ph[1]
+            line[2] -= k * ph[2]
+        return (k0 * innovation, k1 * innovation, k2 * innovation)
+
+    @property
+    def std(self) -> float:
+        """The largest efficiency std [-]."""
+        return math.sqrt(max(self.covariance[k][k] for k in range(3)))
 
 
 def _quat_multiply(a: tuple, b: tuple) -> tuple[float, float, float, float]:
@@ -249,9 +265,10 @@ class PoseEstimator:
         self._orientation = (0.0, 0.0, 0.0, 1.0)
         self._velocity_bias = (0.0, 0.0, 0.0)
         self._omega_bias = (0.0, 0.0, 0.0)
-        self._scale_v = self._scale_w = 1.0
-        self._scale_v_filter = _ScaleFilter(params.scale_std, params.scale_process_per_sqrt_s)
-        self._scale_w_filter = _ScaleFilter(params.scale_std, params.scale_process_per_sqrt_s)
+        self._efficiency = (1.0, 1.0, 1.0)
+        self._efficiency_filter = _EfficiencyFilter(
+            params.scale_std, params.scale_process_per_sqrt_s
+        )
         # (time the rates start acting [s], body velocity, body angular velocity, sum |w_i|).
         self._commands: deque[tuple[float, tuple, tuple]] = deque()
         self._latency_s: float | None = None
@@ -281,63 +298,54 @@ class PoseEstimator:
             return self._params.pose_rate_hz
         return 1.0 / self._period_s if self._period_s else 0.0
 
+    @property
+    def prediction_error(self) -> float:
+        """Relative error of the prediction over the latency: the std of the rotation scale
+        plus ``model_uncertainty`` [-]."""
+        return self._efficiency_filter.std + self._params.model_uncertainty
+
     def command(self, t_s: float, rates_hz) -> None:
         """The rates ``rates_hz`` [Hz] act from ``t_s`` on (until the next command)."""
         w1, w2, w3 = (float(v) for v in rates_hz)
         commands = self._commands
         while commands and commands[-1][0] >= t_s:
             commands.pop()  # a command for the same time (or an earlier clock) replaces it
-        velocity, omega = body_twist_floats(w1, w2, w3, self._plant)
-        commands.append((t_s, velocity, omega, abs(w1) + abs(w2) + abs(w3)))
+        commands.append((t_s, w1, w2, w3))
 
     def _propagate(self, position, orientation, t0: float, t1: float):
         """The pose at ``t1`` from the pose at ``t0`` under the commanded rates, the estimated
-        twist scales and the bias.
+        helix efficiencies and the bias.
 
-        Also returns the regressors of the scales (the commanded displacement [m, world] and
-        rotation vector [rad, body] at scale 1) and the helix activity ``sum |w_i| dt``
-        [Hz s] over the interval.
+        Also returns the integrals ``u_i`` of each commanded helix rate over the interval
+        [Hz s] (the efficiencies' regressors) and their activity ``sum |u_i|``.
         """
         bvx, bvy, bvz = self._velocity_bias
         box, boy, boz = self._omega_bias
-        scale_v, scale_w = self._scale_v, self._scale_w
-        dpx = dpy = dpz = drx = dry = drz = activity = 0.0
+        e1, e2, e3 = self._efficiency
+        plant = self._plant
+        u1 = u2 = u3 = activity = 0.0
         commands = self._commands
         count = len(commands)
         t = t0
         # Before the first command the helices are still; then each command until the next.
         for index in range(-1, count):
-            if index < 0:
-                velocity, omega, rate_sum = (0.0, 0.0, 0.0), (0.0, 0.0, 0.0), 0.0
-            else:
-                _, velocity, omega, rate_sum = commands[index]
+            w1, w2, w3 = (0.0, 0.0, 0.0) if index < 0 else commands[index][1:]
             end = commands[index + 1][0] if index + 1 < count else math.inf
             end = min(end, t1)
             dt = end - t
             if dt <= 0.0:
                 continue
-            ox, oy, oz = omega
-            x0, y0, z0 = position
-            moved, orientation = rigid_step_floats(
-                position,
-                orientation,
-                velocity,
-                (scale_w * ox + box, scale_w * oy + boy, scale_w * oz + boz),
-                dt,
+            velocity, (ox, oy, oz) = body_twist_floats(e1 * w1, e2 * w2, e3 * w3, plant)
+            position, orientation = rigid_step_floats(
+                position, orientation, velocity, (ox + box, oy + boy, oz + boz), dt
             )
-            ux, uy, uz = moved[0] - x0, moved[1] - y0, moved[2] - z0
-            position = (
-                x0 + scale_v * ux + bvx * dt,
-                y0 + scale_v * uy + bvy * dt,
-                z0 + scale_v * uz + bvz * dt,
-            )
-            dpx, dpy, dpz = dpx + ux, dpy + uy, dpz + uz
-            drx, dry, drz = drx + ox * dt, dry + oy * dt, drz + oz * dt
-            activity += rate_sum * dt
+            position = (position[0] + bvx * dt, position[1] + bvy * dt, position[2] + bvz * dt)
+            u1, u2, u3 = u1 + w1 * dt, u2 + w2 * dt, u3 + w3 * dt
+            activity += (abs(w1) + abs(w2) + abs(w3)) * dt
             t = end
             if t >= t1:
                 break
-        return position, orientation, (dpx, dpy, dpz), (drx, dry, drz), activity
+        return position, orientation, (u1, u2, u3), activity
 
     def _prune(self) -> None:
         """Drop commands that ended before the newest stamp."""
@@ -382,7 +390,7 @@ class PoseEstimator:
             else:
                 self._latency_s += _AVERAGE_WEIGHT * (latency - self._latency_s)
             self._prune()
-        position, orientation, _, _, _ = self._propagate(
+        position, orientation, _, _ = self._propagate(
             self._position, self._orientation, self._stamp_s, now_s
         )
         return Estimate(
@@ -400,15 +408,15 @@ class PoseEstimator:
 
     def _correct(self, stamp_s: float, measured_position: tuple, measured_orientation: tuple):
         """Predict the state to ``stamp_s`` and correct it with the measurement: first the
-        twist scales (least squares along the commanded motion), then the error state."""
+        helix efficiencies (what the commanded rates explain), then the error state."""
         dt = stamp_s - self._stamp_s
         period = self._period_s
         self._period_s = dt if period is None else period + _AVERAGE_WEIGHT * (dt - period)
-        position, orientation, displacement, rotation, activity = self._propagate(
+        position, orientation, (u1, u2, u3), activity = self._propagate(
             self._position, self._orientation, self._stamp_s, stamp_s
         )
         params, plant = self._params, self._plant
-        # What a mismatch of single helices could add beyond the scales [m], [rad].
+        # What a mismatch could add beyond the efficiencies [m], [rad].
         unexplained_m = params.model_uncertainty * plant.c1_m_per_s_per_hz * activity
         unexplained_rad = params.model_uncertainty * 2.0 * plant.c3 * activity
         s_position = self._position_filter.predict(dt, unexplained_m * unexplained_m)
@@ -424,17 +432,33 @@ class PoseEstimator:
             self.restarts += 1
             self._restart(measured_position, measured_orientation)
             return
-        # Scales: the innovation along the commanded motion, per unit of it.
-        step = self._scale_v_filter.update(dt, displacement, (ex, ey, ez), s_position)
-        self._scale_v += step
-        ex, ey, ez = (
-            ex - step * displacement[0],
-            ey - step * displacement[1],
-            ez - step * displacement[2],
+        # Efficiencies: the innovation along body +X and about the body axes, per unit of the
+        # helices' commanded turns (the columns of eqs 21-24 times u_i).
+        x_axis = quat_to_axes(orientation)[0]
+        along = ex * x_axis[0] + ey * x_axis[1] + ez * x_axis[2]
+        c1, yaw = plant.c1_m_per_s_per_hz, plant.yaw_sign * plant.c4
+        rows = (
+            ((c1 * u1, c1 * u2, c1 * u3), along, s_position),
+            ((plant.c2 * u1, plant.c2 * u2, plant.c2 * u3), rx, s_angle),
+            ((2.0 * plant.c3 * u1, -plant.c3 * u2, -plant.c3 * u3), ry, s_angle),
+            ((0.0, yaw * u2, -yaw * u3), rz, s_angle),
         )
-        step = self._scale_w_filter.update(dt, rotation, (rx, ry, rz), s_angle)
-        self._scale_w += step
-        rx, ry, rz = rx - step * rotation[0], ry - step * rotation[1], rz - step * rotation[2]
+        efficiency = self._efficiency_filter
+        efficiency.predict(dt)
+        d1 = d2 = d3 = 0.0
+        for h, innovation, variance in rows:
+            g1, g2, g3 = efficiency.update(
+                h, innovation - (h[0] * d1 + h[1] * d2 + h[2] * d3), variance
+            )
+            d1, d2, d3 = d1 + g1, d2 + g2, d3 + g3
+        e1, e2_, e3 = self._efficiency
+        self._efficiency = (e1 + d1, e2_ + d2, e3 + d3)
+        # The motion the new efficiencies explain goes into the pose in full.
+        explained = [h[0] * d1 + h[1] * d2 + h[2] * d3 for h, _, _ in rows]
+        position = tuple(p + explained[0] * a for p, a in zip(position, x_axis))
+        ex, ey, ez = (e - explained[0] * a for e, a in zip((ex, ey, ez), x_axis))
+        orientation = _quat_multiply(orientation, _quat_exp(*explained[1:]))
+        rx, ry, rz = rx - explained[1], ry - explained[2], rz - explained[3]
         k_p, k_v = self._position_filter.update()
         k_a, k_w = self._angle_filter.update()
         self._position = (position[0] + k_p * ex, position[1] + k_p * ey, position[2] + k_p * ez)

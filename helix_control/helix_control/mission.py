@@ -34,7 +34,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from helix_control.estimator import EstimatorParams, PoseEstimator
-from helix_control.fuzzy import IMPLICATIONS, FuzzySpec, GainSurface
+from helix_control.fuzzy import IMPLICATIONS, PAPER_KP_RANGE, FuzzySpec, GainSurface
 from helix_control.geometry import heading_error_unchecked, helix_errors_unchecked
 from helix_control.laws import FuzzyPILaw, PILaw, PLaw, SwitchedLaw, saturate_about
 from helix_core.kinematics import PlantParams
@@ -134,6 +134,8 @@ class MissionParams:
     switch_hysteresis_rad: float = math.radians(0.5)
     estimator: str = "kalman"
     hold_gain_hz_per_m: float = 5.0e5
+    schedule_sample_product: float = 1.0
+    schedule_latency_product: float = 0.5
     estimator_position_noise_m: float = 2.0e-6
     estimator_angle_noise_rad: float = 2.0e-3
     estimator_model_uncertainty: float = 0.03
@@ -314,6 +316,19 @@ MISSION_PARAMETERS: tuple[MissionParamSpec, ...] = (
         low_inclusive=True,
     ),
     _spec(
+        "schedule_sample_product",
+        "",
+        "with the estimator: gains are scaled so that the fastest loop rate x the pose period "
+        "stays within this (2 = the stability bound of the sampled loop; docs/control.md)",
+        bounds=(0.0, 2.0),
+    ),
+    _spec(
+        "schedule_latency_product",
+        "",
+        "with the estimator: ... and loop rate x prediction error x latency within this",
+        bounds=(0.0, 10.0),
+    ),
+    _spec(
         "estimator_position_noise_m",
         "m",
         "estimator: assumed position noise std of the sensor, per axis",
@@ -458,6 +473,67 @@ def build_law(params: MissionParams):
     )
 
 
+def loop_rate_per_s(params: MissionParams, plant: PlantParams) -> float:
+    """The fastest small-error loop rate of ``params``' gains [1/s] (docs/control.md).
+
+    Rotation: a pitch error ``theta`` under ``w_i = K E_i`` turns at ``3 C3 K theta``; the
+    largest ``K`` is the coarse P gain or the fuzzy-PI's top ``Kp`` (paper range x scale).
+    Translation: the swim and hold laws close ``3 C1 K_s`` on the distance along +X.
+    """
+    rotation_gain = max(
+        params.coarse_p_gain,
+        params.p_gain,
+        params.pi_kp,
+        PAPER_KP_RANGE[1] * params.fuzzy_kp_scale,
+    )
+    translation_gain = max(params.swim_gain_hz_per_m, params.hold_gain_hz_per_m)
+    return max(3.0 * plant.c3 * rotation_gain, 3.0 * plant.c1_m_per_s_per_hz * translation_gain)
+
+
+def gain_scale(
+    params: MissionParams,
+    plant: PlantParams,
+    pose_rate_hz: float,
+    latency_s: float,
+    prediction_error: float,
+) -> float:
+    """The factor in (0, 1] on every loop gain for a pose rate and latency (docs/control.md).
+
+    With ``lambda`` the loop rate of :func:`loop_rate_per_s`, the scaled loop keeps
+    ``g lambda / pose_rate_hz <= schedule_sample_product`` (sampled integrator: stable below
+    2, dead-beat at 1) and ``g lambda prediction_error latency_s <= schedule_latency_product``
+    (the part of the latency the prediction gets wrong acts as a delay; small-gain bound).
+    An unknown rate (0) counts as fast enough.
+    """
+    rate = loop_rate_per_s(params, plant)
+    scale = 1.0
+    if pose_rate_hz > 0.0:
+        scale = min(scale, params.schedule_sample_product * pose_rate_hz / rate)
+    delay = prediction_error * latency_s
+    if delay > 0.0:
+        scale = min(scale, params.schedule_latency_product / (rate * delay))
+    return scale
+
+
+def scaled_gains(params: MissionParams, scale: float) -> MissionParams:
+    """``params`` with every loop gain times ``scale`` (thresholds and limits unchanged)."""
+    return dataclasses.replace(
+        params,
+        p_gain=params.p_gain * scale,
+        coarse_p_gain=params.coarse_p_gain * scale,
+        steer_gain=params.steer_gain * scale,
+        swim_gain_hz_per_m=params.swim_gain_hz_per_m * scale,
+        hold_gain_hz_per_m=params.hold_gain_hz_per_m * scale,
+        pi_kp=params.pi_kp * scale,
+        pi_ki=params.pi_ki * scale,
+        fuzzy_kp_scale=params.fuzzy_kp_scale * scale,
+        fuzzy_ki_scale=params.fuzzy_ki_scale * scale,
+    )
+
+
+#: The schedule rebuilds the laws only when its factor moves by more than this (relative).
+_SCHEDULE_STEP = 0.05
+
 _ZERO3 = np.zeros(3)
 _ZERO3.setflags(write=False)
 
@@ -478,6 +554,8 @@ class Mission:
             raise ValueError("params must be a MissionParams")
         self._plant = PlantParams() if plant is None else plant
         self._params = params
+        self._loop_params = params
+        self.gain_scale = 1.0
         self._law = build_law(params)
         self._estimator = self._build_estimator()
         self.stage = Stage.IDLE
@@ -515,7 +593,8 @@ class Mission:
             self._params.estimator_params,
         )
         self._params = params
-        self._law = build_law(params)
+        self._loop_params = scaled_gains(params, self.gain_scale)
+        self._law = build_law(self._loop_params)
         if estimator_changed:
             self._estimator = self._build_estimator()
 
@@ -632,6 +711,7 @@ class Mission:
             (px, py, pz), (qx, qy, qz, qw) = estimate.position_m, estimate.orientation_xyzw
             norm = 1.0
             self._seen_pose = (estimate.stamp_position_m, estimate.stamp_orientation_xyzw)
+            self._schedule(estimate.pose_rate_hz, estimate.latency_s)
             self._estimate_figures = (
                 estimate.latency_s,
                 estimate.pose_rate_hz,
@@ -658,6 +738,21 @@ class Mission:
         axes = quat_to_axes((qx / norm, qy / norm, qz / norm, qw / norm))
         return self._step(dt_s, (px, py, pz), axes)
 
+    def _schedule(self, pose_rate_hz: float, latency_s: float) -> None:
+        """Scale the loop gains to the measured pose rate and latency (:func:`gain_scale`);
+        the laws are rebuilt (integrators restart) only on a change beyond 5 %."""
+        scale = gain_scale(
+            self._params,
+            self._plant,
+            pose_rate_hz,
+            latency_s,
+            self._estimator.prediction_error,
+        )
+        if abs(scale - self.gain_scale) > _SCHEDULE_STEP * self.gain_scale:
+            self.gain_scale = scale
+            self._loop_params = scaled_gains(self._params, scale)
+            self._law = build_law(self._loop_params)
+
     def _approach_seen_within(self, angle_tolerance_rad: float) -> bool:
         """With the estimator: was the approach within ``angle_tolerance_rad`` already at the
         newest stamp, by the filtered (not predicted) pose? HOLD is only declared when the
@@ -675,7 +770,7 @@ class Mission:
         """One step toward the goal; ``position`` [m] and the body ``axes`` (world
         coordinates, see ``quat_to_axes``) as float tuples: plain floats throughout, array
         calls cost more than this arithmetic on every pose."""
-        params = self._params
+        params = self._loop_params
         goal = self.goal
         position_tolerance_m, angle_tolerance_rad = self._tolerances()
         delta = tuple(g - p for g, p in zip(goal.position_m.tolist(), position))

@@ -11,7 +11,9 @@ paper's unscaled fuzzy ranges), then writes into ``DIR``:
 - ``results_table.md``   the tables (markdown)
 
 ``--markdown FILE`` also writes a complete results page (tables, figures linked relative to
-FILE, the commands). matplotlib is imported lazily with the Agg backend.
+FILE, the commands). Every run uses ``estimator=none`` (:data:`PAPER_CONTROLLER`), the
+paper's controller on each pose as it comes. matplotlib is imported lazily with the Agg
+backend.
 
 Example::
 
@@ -56,8 +58,13 @@ def _pyplot():
     return plt
 
 
+#: The paper's figures are made with the laws on each pose as it comes (no estimator): the
+#: controller the paper describes, behind the perfect 100 Hz sensor.
+PAPER_CONTROLLER = {"estimator": "none"}
+
+
 def _run(case, law=None, mode=None, overrides=None):
-    return run_setup(resolve(case, law, mode, overrides))
+    return run_setup(resolve(case, law, mode, {**PAPER_CONTROLLER, **(overrides or {})}))
 
 
 def collect(random_count: int, progress=print) -> dict:
@@ -87,7 +94,7 @@ def collect(random_count: int, progress=print) -> dict:
     randoms = {}
     for law in LAWS:
         progress(f"  random x{random_count} {law}")
-        params, sim = resolve_random(law)
+        params, sim = resolve_random(law, overrides=PAPER_CONTROLLER)
         randoms[law] = run_random(params, sim, count=random_count, seed=0)
     return {"runs": runs, "variants": variants, "randoms": randoms, "random_count": random_count}
 

@@ -53,11 +53,21 @@
     brownian_rotation_rad2ps: 0.0
     # first-order lag of the helix rates (0 = none) [s]
     actuator_time_constant_s: 0.0
+    # sensor frame rate (sim time) [Hz]
+    pose_rate_hz: 100.0
+    # mean sensor latency (pose true -> delivered) [s]
+    latency_s: 0.0
+    # latency uniform in latency_s +- this (<= latency_s); frames stay in order [s]
+    latency_jitter_s: 0.0
+    # probability a frame is lost
+    frame_drop_probability: 0.0
     # pose position noise std, per axis [m]
     position_noise_m: 0.0
     # pose angle noise std, per axis [rad]
     angle_noise_rad: 0.0
-    # pose measurement latency [s]
-    latency_s: 0.0
+    # start of a sensor outage [s]
+    outage_start_s: 0.0
+    # length of the outage (0 = none) [s]
+    outage_duration_s: 0.0
     # seed of all plant and sensor randomness
     seed: 0
