@@ -73,7 +73,7 @@
     estimator_position_noise_m: 2e-06
     # estimator: assumed angle noise std of the sensor, per axis [rad]
     estimator_angle_noise_rad: 0.002
-    # estimator: relative error of the nominal model (C1..C4) per unit of commanded motion
+    # estimator: relative model error the estimated helix efficiencies do not explain
     estimator_model_uncertainty: 0.03
     # estimator: fixed sensor latency (0 = measure it from the pose stamps) [s]
     estimator_latency_s: 0.0

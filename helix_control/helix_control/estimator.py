@@ -9,11 +9,13 @@ present, exact pose. :class:`PoseEstimator` closes that gap:
 - Between stamps, and from the newest stamp to the time the next rates act (``now_s``), it
   predicts with the nominal model (C1..C4 of :class:`helix_core.kinematics.PlantParams`)
   through :func:`helix_core.kinematics.rigid_step_floats`, the same exact kinematics as the
-  plant, plus an estimated constant twist bias (body angular velocity, world velocity) that
-  absorbs a constant disturbance or flow.
-- Two scalar Kalman filters estimate the scales of the actual to the nominal translation and
-  rotation (thrust efficiency: the robot turns 20 % faster than the model says) from the
-  innovation along the commanded motion; the prediction uses them.
+  plant, with the estimated helix efficiencies and an estimated constant twist bias (body
+  angular velocity, world velocity) that absorbs a constant disturbance or flow.
+- A Kalman filter estimates the three helix efficiencies (actual / nominal thrust of each
+  helix: strong helices turn the robot 20 % faster than the model says, one weak helix makes
+  a pure rotation swim) from the innovation along body +X and about the body axes, whose
+  regressors are the columns of eqs 21-24 times each helix's commanded turns; the
+  prediction uses them.
 - At each stamp it corrects the prediction with the measurement: an error-state Kalman filter
   on SO(3) x R3 with a constant-bias model per axis. The position and the body rotation-vector
   errors each use one 2-state ``(error, bias)`` filter shared by their three axes (the noise
@@ -58,9 +60,8 @@ class EstimatorParams:
     angle_noise_rad : float
         Assumed std of the measured orientation, per body axis [rad] (> 0).
     model_uncertainty : float
-        Relative error of single helices that the twist scales do not explain (one weak
-        helix): the prediction's std grows by this times the motion the helices' activity
-        ``sum |w_i| dt`` could cause [-] (>= 0).
+        Relative model error the efficiencies do not explain: the prediction's std grows by
+        this times the motion the helices' activity ``sum |w_i| dt`` could cause [-] (>= 0).
     position_process_mps : float
         Position random walk [m/sqrt(s)] (>= 0): what the model does not explain.
     angle_process_radps : float
@@ -74,10 +75,10 @@ class EstimatorParams:
         0 = measure it from the stamps.
     pose_rate_hz : float
         Fixed pose rate [Hz]; 0 = measure it from the stamps.
-    scale_std : float
-        Prior std of the translation and rotation scales (actual / nominal twist) [-].
-    scale_process_per_sqrt_s : float
-        Random walk of the scales [1/sqrt(s)].
+    efficiency_std : float
+        Prior std of each helix efficiency (actual / nominal thrust) [-].
+    efficiency_process_per_sqrt_s : float
+        Random walk of the efficiencies [1/sqrt(s)].
     """
 
     position_noise_m: float = 2.0e-6
@@ -89,8 +90,8 @@ class EstimatorParams:
     bias_process_radps2: float = 2.0e-3
     latency_s: float = 0.0
     pose_rate_hz: float = 0.0
-    scale_std: float = 0.3
-    scale_process_per_sqrt_s: float = 0.003
+    efficiency_std: float = 0.3
+    efficiency_process_per_sqrt_s: float = 0.003
 
 
 class _AxisFilter:
@@ -267,7 +268,7 @@ class PoseEstimator:
         self._omega_bias = (0.0, 0.0, 0.0)
         self._efficiency = (1.0, 1.0, 1.0)
         self._efficiency_filter = _EfficiencyFilter(
-            params.scale_std, params.scale_process_per_sqrt_s
+            params.efficiency_std, params.efficiency_process_per_sqrt_s
         )
         # (time the rates start acting [s], body velocity, body angular velocity, sum |w_i|).
         self._commands: deque[tuple[float, tuple, tuple]] = deque()
@@ -299,9 +300,14 @@ class PoseEstimator:
         return 1.0 / self._period_s if self._period_s else 0.0
 
     @property
+    def efficiency(self) -> tuple[float, float, float]:
+        """Estimated thrust efficiency of helices 1, 2, 3 (1 = nominal) [-]."""
+        return self._efficiency
+
+    @property
     def prediction_error(self) -> float:
-        """Relative error of the prediction over the latency: the std of the rotation scale
-        plus ``model_uncertainty`` [-]."""
+        """Relative error of the prediction over the latency: the largest efficiency std plus
+        ``model_uncertainty`` [-]."""
         return self._efficiency_filter.std + self._params.model_uncertainty
 
     def command(self, t_s: float, rates_hz) -> None:
@@ -471,7 +477,7 @@ class PoseEstimator:
         self._omega_bias = (box + k_w * rx, boy + k_w * ry, boz + k_w * rz)
 
     def _restart(self, position: tuple, orientation: tuple) -> None:
-        """Set the state to a measurement, biases zero (the scales are kept: they are a
+        """Set the state to a measurement, biases zero (the efficiencies are kept: they are a
         property of the robot, not of its pose)."""
         self._position, self._orientation = position, orientation
         self._velocity_bias = (0.0, 0.0, 0.0)

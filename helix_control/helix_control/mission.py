@@ -343,7 +343,7 @@ MISSION_PARAMETERS: tuple[MissionParamSpec, ...] = (
     _spec(
         "estimator_model_uncertainty",
         "",
-        "estimator: relative error of the nominal model (C1..C4) per unit of commanded motion",
+        "estimator: relative model error the estimated helix efficiencies do not explain",
         bounds=(0.0, 10.0),
         low_inclusive=True,
     ),

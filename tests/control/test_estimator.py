@@ -20,7 +20,7 @@ START = (0.0, 0.0, 0.0, 1.0)
 
 def _rates(k: int) -> tuple[float, float, float]:
     """A command that changes every step (turning and swimming)."""
-    return (30.0 + 15.0 * math.sin(0.3 * k), -10.0 + 5.0 * k % 7, 20.0 * math.cos(0.2 * k))
+    return (30.0 + 15.0 * math.sin(0.3 * k), 25.0 * math.sin(0.7 * k), 20.0 * math.cos(0.2 * k))
 
 
 def _pose(plant: Plant):
@@ -94,6 +94,34 @@ def test_a_constant_disturbance_is_learned_as_a_bias():
         estimator.command(plant.time_s, (0.0, 0.0, 0.0))
         plant.step((0.0, 0.0, 0.0), 0.01)
     assert error_rad < 2e-4  # without the bias: 0.05 rad/s x 0.1 s = 5e-3 rad
+
+
+@pytest.mark.parametrize("efficiency", [(1.2, 1.2, 1.2), (1.0, 0.9, 1.0), (0.8, 0.8, 0.8)])
+def test_the_helix_efficiencies_are_learned_and_predicted(efficiency):
+    """Perfect frames 50 ms old at 30 Hz, commands changing every frame: the estimator learns
+    the plant's thrust_efficiency and then predicts the truth now."""
+    plant = Plant(config_from_overrides({"thrust_efficiency": efficiency}))
+    estimator = PoseEstimator(PlantParams())
+    history = []
+    worst_m = worst_rad = 0.0
+    for k in range(900):
+        history.append((plant.time_s, *_pose(plant)))
+        if k % 10 == 0 and k >= 15:
+            stamp, position, orientation = history[k - 15]
+            estimate = estimator.update(stamp, position, orientation, plant.time_s)
+            if k >= 600:
+                true_position, true_orientation = _pose(plant)
+                error_m = np.linalg.norm(np.subtract(estimate.position_m, true_position))
+                dot = abs(float(np.dot(estimate.orientation_xyzw, true_orientation)))
+                worst_m = max(worst_m, float(error_m))
+                worst_rad = max(worst_rad, 2.0 * math.acos(min(1.0, dot)))
+        if k % 10 == 0:
+            estimator.command(plant.time_s, _rates(k // 10))
+        plant.step(_rates(k // 10), 1.0 / 300.0)
+    assert_allclose(estimator.efficiency, efficiency, atol=0.01)
+    # Over 50 ms the robot moves up to ~150 um and turns up to ~0.1 rad.
+    assert worst_m < 1e-6
+    assert worst_rad < 1e-4
 
 
 def test_out_of_order_and_repeated_frames_are_ignored():
