@@ -3,7 +3,7 @@
 Run from the repository root (after ``source env.sh``)::
 
     python bench/robustness_map.py [--estimator kalman|none] [--seeds 3] [--jobs 2]
-        [--out docs/robustness_map.md]
+        [--out docs/robustness_map_kalman.md] [--figure docs/figures/robustness_map_kalman.png]
 
 The grid is that of ``sweeps/robustness_map.yaml`` (issue 13): pose rate {30, 60, 100, 500}
 Hz x latency {0, 20, 50, 100} ms (jitter 20 % of it) x noise {none; 2 um and 2 mrad} x
@@ -11,8 +11,8 @@ thrust efficiency {0.8, 1.0, 1.2 on all helices; 0.9 on helix 2} x pitch disturb
 {0, 0.05 rad/s}, seeds 0..N-1. A run passes if it reaches HOLD with the TRUE final position
 error <= 10 um, TRUE approach error <= 0.1 deg and total time <= 16 s (<= 12 s in the ideal
 cell). Prints one line per failing run and a summary; ``--out`` writes a markdown table of
-the worst run per (rate, latency) cell. Evaluated with the same ``resolve``/``run_setup`` the
-``experiment`` command uses.
+the worst run per (rate, latency) cell, ``--figure`` a heat map of the runs passing.
+Evaluated with the same ``resolve``/``run_setup`` the ``experiment`` command uses.
 """
 
 from __future__ import annotations
@@ -80,6 +80,7 @@ def main(argv=None) -> int:
     parser.add_argument("--seeds", type=int, default=3)
     parser.add_argument("--jobs", type=int, default=2)
     parser.add_argument("--out", help="markdown file for the table")
+    parser.add_argument("--figure", help="PNG file for the heat map (passed runs per cell)")
     args = parser.parse_args(argv)
     keys = [
         (*cell, seed, args.estimator)
@@ -132,7 +133,37 @@ def main(argv=None) -> int:
     if args.out:
         with open(args.out, "w") as handle:
             handle.write(text + "\n")
+    if args.figure:
+        heat_map(worst, args.estimator, args.figure)
     return 0
+
+
+def heat_map(worst: dict, estimator: str, path: str) -> None:
+    """Passed fraction per (pose rate, latency) cell, annotated with passed/runs."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    fraction = [
+        [worst[(rate, latency)]["passed"] / worst[(rate, latency)]["runs"] for rate in RATES_HZ]
+        for latency in LATENCIES_S
+    ]
+    figure, axes = plt.subplots(figsize=(5.2, 3.6))
+    image = axes.imshow(fraction, vmin=0.0, vmax=1.0, cmap="RdYlGn", origin="lower")
+    for i, latency in enumerate(LATENCIES_S):
+        for j, rate in enumerate(RATES_HZ):
+            cell = worst[(rate, latency)]
+            axes.text(j, i, f"{cell['passed']}/{cell['runs']}", ha="center", va="center")
+    axes.set_xticks(range(len(RATES_HZ)), [f"{rate:g}" for rate in RATES_HZ])
+    axes.set_yticks(range(len(LATENCIES_S)), [f"{latency * 1e3:g}" for latency in LATENCIES_S])
+    axes.set_xlabel("pose rate [Hz]")
+    axes.set_ylabel("latency [ms] (jitter +-20 %)")
+    axes.set_title(f"Fig. 6, shipped defaults, estimator={estimator}: runs passing", fontsize=9)
+    figure.colorbar(image, ax=axes, label="fraction passing")
+    figure.tight_layout()
+    figure.savefig(path, dpi=110)
+    plt.close(figure)
 
 
 if __name__ == "__main__":

@@ -65,6 +65,8 @@
     estimator: "kalman"
     # with the estimator: ORIENT holds the position along body +X with this common rate per metre (0 = off; a weak helix makes a pure rotation swim) [Hz/m]
     hold_gain_hz_per_m: 500000.0
+    # with the estimator: HOLD once the filtered approach error plus this many std of its estimate is within the tolerance
+    hold_confidence_sigmas: 0.4
     # with the estimator: gains are scaled so that the fastest loop rate x the pose period stays within this (2 = the stability bound of the sampled loop; docs/control.md)
     schedule_sample_product: 1.0
     # with the estimator: ... and loop rate x prediction error x latency within this

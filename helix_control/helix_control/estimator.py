@@ -223,6 +223,8 @@ class Estimate:
     stamp_position_m, stamp_orientation_xyzw : tuple
         The filtered pose at the newest stamp (what the sensor has seen, without the
         prediction over the latency).
+    angle_std_rad : float
+        Std of the filtered orientation at the newest stamp, per body axis [rad].
     """
 
     position_m: tuple
@@ -235,6 +237,7 @@ class Estimate:
     accepted: bool
     stamp_position_m: tuple = (0.0, 0.0, 0.0)
     stamp_orientation_xyzw: tuple = (0.0, 0.0, 0.0, 1.0)
+    angle_std_rad: float = 0.0
 
 
 class PoseEstimator:
@@ -410,6 +413,7 @@ class PoseEstimator:
             accepted,
             self._position,
             self._orientation,
+            math.sqrt(self._angle_filter.p_ee),
         )
 
     def _correct(self, stamp_s: float, measured_position: tuple, measured_orientation: tuple):

@@ -134,6 +134,7 @@ class MissionParams:
     switch_hysteresis_rad: float = math.radians(0.5)
     estimator: str = "kalman"
     hold_gain_hz_per_m: float = 5.0e5
+    hold_confidence_sigmas: float = 0.4
     schedule_sample_product: float = 1.0
     schedule_latency_product: float = 0.5
     estimator_position_noise_m: float = 2.0e-6
@@ -313,6 +314,14 @@ MISSION_PARAMETERS: tuple[MissionParamSpec, ...] = (
         "with the estimator: ORIENT holds the position along body +X with this common rate "
         "per metre (0 = off; a weak helix makes a pure rotation swim)",
         bounds=(0.0, 1.0e8),
+        low_inclusive=True,
+    ),
+    _spec(
+        "hold_confidence_sigmas",
+        "",
+        "with the estimator: HOLD once the filtered approach error plus this many std of its "
+        "estimate is within the tolerance",
+        bounds=(0.0, 10.0),
         low_inclusive=True,
     ),
     _spec(
@@ -710,7 +719,11 @@ class Mission:
             )
             (px, py, pz), (qx, qy, qz, qw) = estimate.position_m, estimate.orientation_xyzw
             norm = 1.0
-            self._seen_pose = (estimate.stamp_position_m, estimate.stamp_orientation_xyzw)
+            self._seen_pose = (
+                estimate.stamp_position_m,
+                estimate.stamp_orientation_xyzw,
+                estimate.angle_std_rad,
+            )
             self._schedule(estimate.pose_rate_hz, estimate.latency_s)
             self._estimate_figures = (
                 estimate.latency_s,
@@ -755,14 +768,17 @@ class Mission:
 
     def _approach_seen_within(self, angle_tolerance_rad: float) -> bool:
         """With the estimator: was the approach within ``angle_tolerance_rad`` already at the
-        newest stamp, by the filtered (not predicted) pose? HOLD is only declared when the
-        sensor has seen it too: the prediction over the latency carries the model's error,
-        the filtered pose does not."""
+        newest stamp, by the filtered (not predicted) pose, with ``hold_confidence_sigmas``
+        of its uncertainty to spare? HOLD is only declared when the sensor has seen it too:
+        the prediction over the latency carries the model's error, the filtered pose does
+        not, and noise must not open the door."""
         seen = self._seen_pose
         if seen is None:
             return True
         x_axis = quat_to_axes(seen[1])[0]
-        return heading_error_unchecked(x_axis, tuple(self.goal.approach.tolist())) <= (
+        # The heading error has two axes' worth of estimation error.
+        margin = self._params.hold_confidence_sigmas * math.sqrt(2.0) * seen[2]
+        return heading_error_unchecked(x_axis, tuple(self.goal.approach.tolist())) + margin <= (
             angle_tolerance_rad
         )
 

@@ -200,7 +200,8 @@ def test_at_the_goal_it_orients_then_holds():
 
 
 def test_goal_tolerances_override_the_defaults():
-    mission = Mission()
+    # One raw pose decides (with the estimator, one frame is not enough evidence for HOLD).
+    mission = Mission(MissionParams(estimator="none"))
     mission.set_goal(Goal([0.0, 0.0, 0.0], [1, 0, 0], position_tolerance_m=1e-3))
     out = mission.update(0.0, [5e-4, 0, 0], IDENTITY)
     assert out.stage == Stage.HOLD
