@@ -612,6 +612,7 @@ class Mission:
         if not isinstance(goal, Goal):
             raise ValueError("goal must be a Goal")
         self.goal = goal
+        self._goal_floats = (tuple(goal.position_m.tolist()), tuple(goal.approach.tolist()))
         self._enter(Stage.ALIGN)
 
     def cancel(self) -> None:
@@ -778,7 +779,7 @@ class Mission:
         x_axis = quat_to_axes(seen[1])[0]
         # The heading error has two axes' worth of estimation error.
         margin = self._params.hold_confidence_sigmas * math.sqrt(2.0) * seen[2]
-        return heading_error_unchecked(x_axis, tuple(self.goal.approach.tolist())) + margin <= (
+        return heading_error_unchecked(x_axis, self._goal_floats[1]) + margin <= (
             angle_tolerance_rad
         )
 
@@ -787,11 +788,10 @@ class Mission:
         coordinates, see ``quat_to_axes``) as float tuples: plain floats throughout, array
         calls cost more than this arithmetic on every pose."""
         params = self._loop_params
-        goal = self.goal
         position_tolerance_m, angle_tolerance_rad = self._tolerances()
-        delta = tuple(g - p for g, p in zip(goal.position_m.tolist(), position))
+        (gx, gy, gz), approach = self._goal_floats
+        delta = (gx - position[0], gy - position[1], gz - position[2])
         distance = math.sqrt(delta[0] * delta[0] + delta[1] * delta[1] + delta[2] * delta[2])
-        approach = tuple(goal.approach.tolist())
         x_axis = axes[0]
         approach_error = heading_error_unchecked(x_axis, approach)
         for _ in range(len(Stage)):

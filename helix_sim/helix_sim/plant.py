@@ -194,10 +194,14 @@ class Plant:
             raise ValueError(f"dt_s must be a finite positive number, got {dt_s!r}")
         plant, disturbance = self._config.plant, self._config.disturbance
         limit = plant.omega_max_hz
-        command = tuple(min(max(w, -limit), limit) for w in (w1, w2, w3))
-        e1, e2, e3 = (
-            r * k for r, k in zip(self._actuate(command, dt_s), disturbance.thrust_efficiency)
+        command = (
+            min(max(w1, -limit), limit),
+            min(max(w2, -limit), limit),
+            min(max(w3, -limit), limit),
         )
+        a1, a2, a3 = self._actuate(command, dt_s)
+        k1, k2, k3 = disturbance.thrust_efficiency
+        e1, e2, e3 = a1 * k1, a2 * k2, a3 * k3
         velocity, (ox, oy, oz) = body_twist_floats(e1, e2, e3, plant)
         dx, dy, dz = disturbance.disturbance_omega_radps
         omega = (ox + dx, oy + dy, oz + dz)
