@@ -10,6 +10,7 @@ from numpy.testing import assert_allclose
 
 from helix_core.rotations import quat_to_matrix
 from helix_sim.camera_model import CameraModel, CameraParams
+from helix_sim.params import SensorParams
 
 TRUTH_DT_S = 0.002  # the true pose arrives at 500 Hz
 IDENTITY = (0.0, 0.0, 0.0, 1.0)
@@ -195,3 +196,64 @@ def test_bad_input_poses_raise():
         model.offer(0.0, (0.0, 0.0, 0.0), (0.0, 0.0, 0.0, 0.0))
     with pytest.raises(ValueError, match="stamp_s"):
         model.offer(math.nan, (0.0, 0.0, 0.0), IDENTITY)
+
+
+def test_the_flat_namespace_sensor_is_the_same_model():
+    """SensorParams (the simulator's and experiment's names) and CameraParams (the stand-in's)
+    describe one model: same frames for the same seed."""
+    camera = CameraParams(seed=4)
+    sensor = SensorParams(
+        pose_rate_hz=30.0,
+        latency_s=0.035,
+        latency_jitter_s=0.015,
+        frame_drop_probability=0.05,
+        position_noise_m=2e-6,
+        angle_noise_rad=0.002,
+    )
+    a, b = CameraModel(camera), CameraModel(sensor, seed=4)
+    for k in range(3000):
+        t = k * TRUTH_DT_S
+        a.offer(t, (1e-3, 0.0, 0.0), IDENTITY)
+        b.offer(t, (1e-3, 0.0, 0.0), IDENTITY)
+        for fa, fb in zip(a.pop_due(t), b.pop_due(t), strict=True):
+            assert fa.stamp_s == fb.stamp_s
+            assert abs(fa.release_s - fb.release_s) < 1e-12
+            np.testing.assert_array_equal(fa.position_m, fb.position_m)
+
+
+def test_captures_fall_exactly_on_the_grid_when_offered_at_next_capture():
+    """The event-driven runner offers the truth at next_capture_s: frames on k / rate."""
+    model = CameraModel(SensorParams(pose_rate_hz=30.0, latency_s=0.05, latency_jitter_s=0.01))
+    t = 0.0
+    stamps = []
+    for _ in range(200):
+        frame = model.offer(t, (0.0, 0.0, 0.0), IDENTITY)
+        if frame is not None:
+            stamps.append(frame.stamp_s)
+            assert 0.04 - 1e-12 <= frame.latency_s <= 0.06 + 1e-12
+        t = model.next_capture_s
+    assert_allclose(stamps, np.arange(len(stamps)) / 30.0, atol=1e-12)
+
+
+def test_a_rate_change_keeps_the_next_capture_and_uses_the_new_period():
+    model = CameraModel(SensorParams(pose_rate_hz=100.0))
+    model.offer(0.0, (0.0, 0.0, 0.0), IDENTITY)
+    assert model.next_capture_s == pytest.approx(0.01)
+    model.set_params(SensorParams(pose_rate_hz=10.0))
+    assert model.next_capture_s == pytest.approx(0.01)
+    model.offer(0.01, (0.0, 0.0, 0.0), IDENTITY)
+    assert model.next_capture_s == pytest.approx(0.11)
+
+
+@pytest.mark.parametrize(
+    ("changes", "match"),
+    [
+        ({"latency_s": 0.01, "latency_jitter_s": 0.02}, "latency_jitter_s"),
+        ({"pose_rate_hz": 2e4}, "pose_rate_hz"),
+        ({"latency_s": 11.0}, "latency_s"),
+        ({"frame_drop_probability": 1.0}, "frame_drop_probability"),
+    ],
+)
+def test_sensor_params_are_validated(changes, match):
+    with pytest.raises(ValueError, match=match):
+        SensorParams(**changes)
