@@ -40,7 +40,13 @@ import math
 from collections import deque
 from dataclasses import dataclass
 
-from helix_core.kinematics import PlantParams, body_twist_floats, rigid_step_floats
+from helix_core.kinematics import (
+    PlantParams,
+    body_twist_floats,
+    quat_exp_floats,
+    quat_multiply_floats,
+    rigid_step_floats,
+)
 from helix_core.rotations import quat_to_axes
 
 #: Weight of each new sample in the latency and pose-rate averages.
@@ -170,28 +176,10 @@ class _EfficiencyFilter:
         return math.sqrt(max(self.covariance[k][k] for k in range(3)))
 
 
-def _quat_multiply(a: tuple, b: tuple) -> tuple[float, float, float, float]:
-    ax, ay, az, aw = a
-    bx, by, bz, bw = b
-    return (
-        aw * bx + ax * bw + ay * bz - az * by,
-        aw * by - ax * bz + ay * bw + az * bx,
-        aw * bz + ax * by - ay * bx + az * bw,
-        aw * bw - ax * bx - ay * by - az * bz,
-    )
-
-
-def _quat_exp(rx: float, ry: float, rz: float) -> tuple[float, float, float, float]:
-    angle = math.sqrt(rx * rx + ry * ry + rz * rz)
-    half = 0.5 * angle
-    scale = math.sin(half) / angle if angle > 1e-8 else 0.5 - angle * angle / 48.0
-    return rx * scale, ry * scale, rz * scale, math.cos(half)
-
-
 def _rotation_residual(q_from: tuple, q_to: tuple) -> tuple[float, float, float]:
     """Body-frame rotation vector ``log(q_from^-1 q_to)`` [rad] (shortest way)."""
     x, y, z, w = q_from
-    dx, dy, dz, dw = _quat_multiply((-x, -y, -z, w), q_to)
+    dx, dy, dz, dw = quat_multiply_floats((-x, -y, -z, w), q_to)
     if dw < 0.0:
         dx, dy, dz, dw = -dx, -dy, -dz, -dw
     s = math.sqrt(dx * dx + dy * dy + dz * dz)
@@ -467,12 +455,14 @@ class PoseEstimator:
         explained = [h[0] * d1 + h[1] * d2 + h[2] * d3 for h, _, _ in rows]
         position = tuple(p + explained[0] * a for p, a in zip(position, x_axis))
         ex, ey, ez = (e - explained[0] * a for e, a in zip((ex, ey, ez), x_axis))
-        orientation = _quat_multiply(orientation, _quat_exp(*explained[1:]))
+        orientation = quat_multiply_floats(orientation, quat_exp_floats(*explained[1:]))
         rx, ry, rz = rx - explained[1], ry - explained[2], rz - explained[3]
         k_p, k_v = self._position_filter.update()
         k_a, k_w = self._angle_filter.update()
         self._position = (position[0] + k_p * ex, position[1] + k_p * ey, position[2] + k_p * ez)
-        cx, cy, cz, cw = _quat_multiply(orientation, _quat_exp(k_a * rx, k_a * ry, k_a * rz))
+        cx, cy, cz, cw = quat_multiply_floats(
+            orientation, quat_exp_floats(k_a * rx, k_a * ry, k_a * rz)
+        )
         inverse = 1.0 / math.sqrt(cx * cx + cy * cy + cz * cz + cw * cw)
         self._orientation = (cx * inverse, cy * inverse, cz * inverse, cw * inverse)
         bvx, bvy, bvz = self._velocity_bias

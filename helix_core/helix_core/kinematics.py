@@ -232,18 +232,33 @@ def rigid_step_floats(
         py + dy + w * ty + z * tx - x * tz,
         pz + dz + w * tz + x * ty - y * tx,
     )
-    # q * exp(omega dt): the exponential map with sin(half)/angle's series near zero.
-    ox, oy, oz = (c * dt_s for c in omega_body_radps)
-    angle = math.sqrt(ox * ox + oy * oy + oz * oz)
-    half = 0.5 * angle
-    scale = math.sin(half) / angle if angle > 1e-8 else 0.5 - angle * angle / 48.0
-    bx, by, bz, bw = ox * scale, oy * scale, oz * scale, math.cos(half)
-    qx = w * bx + x * bw + y * bz - z * by
-    qy = w * by - x * bz + y * bw + z * bx
-    qz = w * bz + x * by - y * bx + z * bw
-    qw = w * bw - x * bx - y * by - z * bz
+    ox, oy, oz = omega_body_radps
+    qx, qy, qz, qw = quat_multiply_floats(
+        orientation_xyzw, quat_exp_floats(ox * dt_s, oy * dt_s, oz * dt_s)
+    )
     norm = math.sqrt(qx * qx + qy * qy + qz * qz + qw * qw)
     return position, (qx / norm, qy / norm, qz / norm, qw / norm)
+
+
+def quat_multiply_floats(a: tuple, b: tuple) -> tuple[float, float, float, float]:
+    """Hamilton product ``a * b`` of ``[x, y, z, w]`` float tuples (apply ``b`` first)."""
+    ax, ay, az, aw = a
+    bx, by, bz, bw = b
+    return (
+        aw * bx + ax * bw + ay * bz - az * by,
+        aw * by - ax * bz + ay * bw + az * bx,
+        aw * bz + ax * by - ay * bx + az * bw,
+        aw * bw - ax * bx - ay * by - az * bz,
+    )
+
+
+def quat_exp_floats(rx: float, ry: float, rz: float) -> tuple[float, float, float, float]:
+    """The quaternion of the rotation vector ``(rx, ry, rz)`` [rad] (exponential map), with
+    the Taylor series of ``sin(half) / angle`` near zero so tiny rotations stay exact."""
+    angle = math.sqrt(rx * rx + ry * ry + rz * rz)
+    half = 0.5 * angle
+    scale = math.sin(half) / angle if angle > 1e-8 else 0.5 - angle * angle / 48.0
+    return rx * scale, ry * scale, rz * scale, math.cos(half)
 
 
 def body_twist_floats(
