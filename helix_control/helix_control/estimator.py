@@ -261,8 +261,8 @@ class PoseEstimator:
         self._efficiency_filter = _EfficiencyFilter(
             params.efficiency_std, params.efficiency_process_per_sqrt_s
         )
-        # (time the rates start acting [s], body velocity, body angular velocity, sum |w_i|).
-        self._commands: deque[tuple[float, tuple, tuple]] = deque()
+        # (time the rates start acting [s], w1, w2, w3 [Hz]).
+        self._commands: deque[tuple[float, float, float, float]] = deque()
         self._latency_s: float | None = None
         self._period_s: float | None = None
         self.rejected = 0
@@ -326,7 +326,10 @@ class PoseEstimator:
         t = t0
         # Before the first command the helices are still; then each command until the next.
         for index in range(-1, count):
-            w1, w2, w3 = (0.0, 0.0, 0.0) if index < 0 else commands[index][1:]
+            if index < 0:
+                w1 = w2 = w3 = 0.0
+            else:
+                _, w1, w2, w3 = commands[index]
             end = commands[index + 1][0] if index + 1 < count else math.inf
             end = min(end, t1)
             dt = end - t
@@ -347,7 +350,7 @@ class PoseEstimator:
     def _prune(self) -> None:
         """Drop commands that ended before the newest stamp."""
         commands, stamp = self._commands, self._stamp_s
-        while len(commands) > 1 and commands[1][0] <= stamp:
+        while stamp is not None and len(commands) > 1 and commands[1][0] <= stamp:
             commands.popleft()
 
     def update(self, stamp_s: float, position_m, orientation_xyzw, now_s: float | None = None):
@@ -387,8 +390,9 @@ class PoseEstimator:
             else:
                 self._latency_s += _AVERAGE_WEIGHT * (latency - self._latency_s)
             self._prune()
+        stamp = stamp_s if self._stamp_s is None else self._stamp_s
         position, orientation, _, _ = self._propagate(
-            self._position, self._orientation, self._stamp_s, now_s
+            self._position, self._orientation, stamp, now_s
         )
         return Estimate(
             position,
@@ -407,11 +411,12 @@ class PoseEstimator:
     def _correct(self, stamp_s: float, measured_position: tuple, measured_orientation: tuple):
         """Predict the state to ``stamp_s`` and correct it with the measurement: first the
         helix efficiencies (what the commanded rates explain), then the error state."""
-        dt = stamp_s - self._stamp_s
+        previous = stamp_s if self._stamp_s is None else self._stamp_s
+        dt = stamp_s - previous
         period = self._period_s
         self._period_s = dt if period is None else period + _AVERAGE_WEIGHT * (dt - period)
         position, orientation, (u1, u2, u3), activity = self._propagate(
-            self._position, self._orientation, self._stamp_s, stamp_s
+            self._position, self._orientation, previous, stamp_s
         )
         params, plant = self._params, self._plant
         # What a mismatch could add beyond the efficiencies [m], [rad].

@@ -755,12 +755,11 @@ class Mission:
     def _schedule(self, pose_rate_hz: float, latency_s: float) -> None:
         """Scale the loop gains to the measured pose rate and latency (:func:`gain_scale`);
         the laws are rebuilt (integrators restart) only on a change beyond 5 %."""
+        estimator = self._estimator
+        if estimator is None:
+            return
         scale = gain_scale(
-            self._params,
-            self._plant,
-            pose_rate_hz,
-            latency_s,
-            self._estimator.prediction_error,
+            self._params, self._plant, pose_rate_hz, latency_s, estimator.prediction_error
         )
         if abs(scale - self.gain_scale) > _SCHEDULE_STEP * self.gain_scale:
             self.gain_scale = scale

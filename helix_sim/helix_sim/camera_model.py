@@ -297,15 +297,16 @@ class CameraModel:
             self.counts.dropped += 1
             return None
         position_array = np.array(position)
+        orientation_array = np.array(orientation)
         if sensor.position_noise_m > 0.0:
             position_array += sensor.position_noise_m * noise[:3]
         if sensor.angle_noise_rad > 0.0:
-            orientation = quat_normalize(
+            orientation_array = quat_normalize(
                 quat_multiply(orientation, quat_from_rotvec(sensor.angle_noise_rad * noise[3:]))
             )
         release = max(stamp_s + max(latency, 0.0), self._last_release_s)
         self._last_release_s = release
-        frame = Frame(stamp_s, release, position_array, np.array(orientation))
+        frame = Frame(stamp_s, release, position_array, orientation_array)
         self._in_flight.append(frame)
         return frame
 
