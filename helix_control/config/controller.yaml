@@ -63,3 +63,23 @@
     switch_angle_rad: 0.10471975511965978
     # proposed law: back to P only above switch angle + this [rad]; [0, 1.5708]
     switch_hysteresis_rad: 0.008726646259971648
+    # pose estimator in front of the laws: kalman (latency compensation and filtering with the nominal model) or none (use each pose as it comes); one of kalman, none
+    estimator: "kalman"
+    # with the estimator: ORIENT holds the position along body +X with this common rate per metre (0 = off; a weak helix makes a pure rotation swim) [Hz/m]; [0, 1e+08]
+    hold_gain_hz_per_m: 500000.0
+    # with the estimator: HOLD once the filtered approach error plus this many std of its estimate is within the tolerance; [0, 10]
+    hold_confidence_sigmas: 0.4
+    # with the estimator: gains are scaled so that the fastest loop rate x the pose period stays within this (2 = the stability bound of the sampled loop; docs/control.md); (0, 2]
+    schedule_sample_product: 1.0
+    # with the estimator: ... and loop rate x prediction error x latency within this; (0, 10]
+    schedule_latency_product: 0.5
+    # estimator: assumed position noise std of the sensor, per axis [m]; (0, 1]
+    estimator_position_noise_m: 2e-06
+    # estimator: assumed angle noise std of the sensor, per axis [rad]; (0, 1]
+    estimator_angle_noise_rad: 0.002
+    # estimator: relative model error the estimated helix efficiencies do not explain; [0, 10]
+    estimator_model_uncertainty: 0.03
+    # estimator: fixed sensor latency (0 = measure it from the pose stamps) [s]; [0, 10]
+    estimator_latency_s: 0.0
+    # estimator: fixed pose rate (0 = measure it from the pose stamps) [Hz]; [0, 10000]
+    estimator_pose_rate_hz: 0.0

@@ -360,7 +360,9 @@ class ControllerNode(Node):
         self._last_pose = (position, orientation)
         self._clock_watchdog.feed()
         self._wall_watchdog_core.feed()
-        output = self._mission.update(stamp_s, position, orientation)
+        # The rates act from now on: the estimator predicts the pose to now (never before
+        # the stamp, a clock behind the localizer's).
+        output = self._mission.update(stamp_s, position, orientation, now_s=max(now_s, stamp_s))
         if output.stage == Stage.FAULT:  # the core refused what the gate let through
             self._fault("pose", f"{_BAD_POSE}{output.fault_reason}")
             return

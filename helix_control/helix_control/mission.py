@@ -33,15 +33,18 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from helix_control.fuzzy import IMPLICATIONS, FuzzySpec, GainSurface
+from helix_control.estimator import EstimatorParams, PoseEstimator
+from helix_control.fuzzy import IMPLICATIONS, PAPER_KP_RANGE, FuzzySpec, GainSurface
 from helix_control.geometry import heading_error_unchecked, helix_errors_unchecked
 from helix_control.laws import FuzzyPILaw, PILaw, PLaw, SwitchedLaw, saturate_about
+from helix_core.kinematics import PlantParams
 from helix_core.parameters import ParamSpec, by_name, check_fields, parse_overrides
 from helix_core.rotations import quat_to_axes
 from helix_core.validation import finite_vector
 
 LAWS = ("p", "pi", "fuzzy_pi", "proposed")
 MODES = ("paper", "steer")
+ESTIMATORS = ("kalman", "none")
 
 
 class Stage(enum.IntEnum):
@@ -130,6 +133,16 @@ class MissionParams:
     antiwindup_time_s: float = 0.1
     switch_angle_rad: float = math.radians(6.0)
     switch_hysteresis_rad: float = math.radians(0.5)
+    estimator: str = "kalman"
+    hold_gain_hz_per_m: float = 5.0e5
+    hold_confidence_sigmas: float = 0.4
+    schedule_sample_product: float = 1.0
+    schedule_latency_product: float = 0.5
+    estimator_position_noise_m: float = 2.0e-6
+    estimator_angle_noise_rad: float = 2.0e-3
+    estimator_model_uncertainty: float = 0.03
+    estimator_latency_s: float = 0.0
+    estimator_pose_rate_hz: float = 0.0
 
     def __post_init__(self) -> None:
         check_fields(self, MISSION_PARAMETERS)
@@ -140,6 +153,17 @@ class MissionParams:
                 "realign_angle_rad must exceed align_threshold_rad, or SWIM and "
                 "ALIGN would hand over to each other at once"
             )
+
+    @property
+    def estimator_params(self) -> EstimatorParams:
+        """The estimator these parameters select (``estimator != "none"``)."""
+        return EstimatorParams(
+            position_noise_m=self.estimator_position_noise_m,
+            angle_noise_rad=self.estimator_angle_noise_rad,
+            model_uncertainty=self.estimator_model_uncertainty,
+            latency_s=self.estimator_latency_s,
+            pose_rate_hz=self.estimator_pose_rate_hz,
+        )
 
     @property
     def fuzzy_spec(self) -> FuzzySpec:
@@ -281,6 +305,75 @@ MISSION_PARAMETERS: tuple[ParamSpec, ...] = (
         bounds=(0.0, _HALF_PI),
         low_inclusive=True,
     ),
+    _spec(
+        "estimator",
+        "",
+        "pose estimator in front of the laws: kalman (latency compensation and filtering with "
+        "the nominal model) or none (use each pose as it comes)",
+        choices=ESTIMATORS,
+    ),
+    _spec(
+        "hold_gain_hz_per_m",
+        "Hz/m",
+        "with the estimator: ORIENT holds the position along body +X with this common rate "
+        "per metre (0 = off; a weak helix makes a pure rotation swim)",
+        bounds=(0.0, 1.0e8),
+        low_inclusive=True,
+    ),
+    _spec(
+        "hold_confidence_sigmas",
+        "",
+        "with the estimator: HOLD once the filtered approach error plus this many std of its "
+        "estimate is within the tolerance",
+        bounds=(0.0, 10.0),
+        low_inclusive=True,
+    ),
+    _spec(
+        "schedule_sample_product",
+        "",
+        "with the estimator: gains are scaled so that the fastest loop rate x the pose period "
+        "stays within this (2 = the stability bound of the sampled loop; docs/control.md)",
+        bounds=(0.0, 2.0),
+    ),
+    _spec(
+        "schedule_latency_product",
+        "",
+        "with the estimator: ... and loop rate x prediction error x latency within this",
+        bounds=(0.0, 10.0),
+    ),
+    _spec(
+        "estimator_position_noise_m",
+        "m",
+        "estimator: assumed position noise std of the sensor, per axis",
+        bounds=(0.0, 1.0),
+    ),
+    _spec(
+        "estimator_angle_noise_rad",
+        "rad",
+        "estimator: assumed angle noise std of the sensor, per axis",
+        bounds=(0.0, 1.0),
+    ),
+    _spec(
+        "estimator_model_uncertainty",
+        "",
+        "estimator: relative model error the estimated helix efficiencies do not explain",
+        bounds=(0.0, 10.0),
+        low_inclusive=True,
+    ),
+    _spec(
+        "estimator_latency_s",
+        "s",
+        "estimator: fixed sensor latency (0 = measure it from the pose stamps)",
+        bounds=(0.0, 10.0),
+        low_inclusive=True,
+    ),
+    _spec(
+        "estimator_pose_rate_hz",
+        "Hz",
+        "estimator: fixed pose rate (0 = measure it from the pose stamps)",
+        bounds=(0.0, 10000.0),
+        low_inclusive=True,
+    ),
 )
 
 _SPECS = by_name(MISSION_PARAMETERS)
@@ -328,6 +421,13 @@ class MissionOutput:
     kp, ki : float
         Gains in use [Hz], [Hz/s]; 0 when the law has none.
     fault_reason : str
+    latency_s : float
+        Estimated sensor latency [s] (0 without the estimator).
+    pose_rate_hz : float
+        Estimated pose rate [Hz] (0 without the estimator, or before two poses).
+    innovation_m, innovation_rad : float
+        Size of the estimator's last correction (measured minus predicted) in position [m]
+        and orientation [rad]; 0 without the estimator.
     """
 
     rates_hz: np.ndarray
@@ -340,6 +440,10 @@ class MissionOutput:
     kp: float = 0.0
     ki: float = 0.0
     fault_reason: str = ""
+    latency_s: float = 0.0
+    pose_rate_hz: float = 0.0
+    innovation_m: float = 0.0
+    innovation_rad: float = 0.0
 
 
 def build_law(params: MissionParams):
@@ -369,6 +473,67 @@ def build_law(params: MissionParams):
     )
 
 
+def loop_rate_per_s(params: MissionParams, plant: PlantParams) -> float:
+    """The fastest small-error loop rate of ``params``' gains [1/s] (docs/control.md).
+
+    Rotation: a pitch error ``theta`` under ``w_i = K E_i`` turns at ``3 C3 K theta``; the
+    largest ``K`` is the coarse P gain or the fuzzy-PI's top ``Kp`` (paper range x scale).
+    Translation: the swim and hold laws close ``3 C1 K_s`` on the distance along +X.
+    """
+    rotation_gain = max(
+        params.coarse_p_gain,
+        params.p_gain,
+        params.pi_kp,
+        PAPER_KP_RANGE[1] * params.fuzzy_kp_scale,
+    )
+    translation_gain = max(params.swim_gain_hz_per_m, params.hold_gain_hz_per_m)
+    return max(3.0 * plant.c3 * rotation_gain, 3.0 * plant.c1_m_per_s_per_hz * translation_gain)
+
+
+def gain_scale(
+    params: MissionParams,
+    plant: PlantParams,
+    pose_rate_hz: float,
+    latency_s: float,
+    prediction_error: float,
+) -> float:
+    """The factor in (0, 1] on every loop gain for a pose rate and latency (docs/control.md).
+
+    With ``lambda`` the loop rate of :func:`loop_rate_per_s`, the scaled loop keeps
+    ``g lambda / pose_rate_hz <= schedule_sample_product`` (sampled integrator: stable below
+    2, dead-beat at 1) and ``g lambda prediction_error latency_s <= schedule_latency_product``
+    (the part of the latency the prediction gets wrong acts as a delay; small-gain bound).
+    An unknown rate (0) counts as fast enough.
+    """
+    rate = loop_rate_per_s(params, plant)
+    scale = 1.0
+    if pose_rate_hz > 0.0:
+        scale = min(scale, params.schedule_sample_product * pose_rate_hz / rate)
+    delay = prediction_error * latency_s
+    if delay > 0.0:
+        scale = min(scale, params.schedule_latency_product / (rate * delay))
+    return scale
+
+
+def scaled_gains(params: MissionParams, scale: float) -> MissionParams:
+    """``params`` with every loop gain times ``scale`` (thresholds and limits unchanged)."""
+    return dataclasses.replace(
+        params,
+        p_gain=params.p_gain * scale,
+        coarse_p_gain=params.coarse_p_gain * scale,
+        steer_gain=params.steer_gain * scale,
+        swim_gain_hz_per_m=params.swim_gain_hz_per_m * scale,
+        hold_gain_hz_per_m=params.hold_gain_hz_per_m * scale,
+        pi_kp=params.pi_kp * scale,
+        pi_ki=params.pi_ki * scale,
+        fuzzy_kp_scale=params.fuzzy_kp_scale * scale,
+        fuzzy_ki_scale=params.fuzzy_ki_scale * scale,
+    )
+
+
+#: The schedule rebuilds the laws only when its factor moves by more than this (relative).
+_SCHEDULE_STEP = 0.05
+
 _ZERO3 = np.zeros(3)
 _ZERO3.setflags(write=False)
 
@@ -379,16 +544,36 @@ class Mission:
     Parameters
     ----------
     params : MissionParams
+    plant : PlantParams, optional
+        The nominal model the estimator predicts with (default ``PlantParams()``: the paper's
+        C1..C4).
     """
 
-    def __init__(self, params: MissionParams = MissionParams()):
+    def __init__(self, params: MissionParams = MissionParams(), plant: PlantParams | None = None):
         if not isinstance(params, MissionParams):
             raise ValueError("params must be a MissionParams")
+        self._plant = PlantParams() if plant is None else plant
         self._params = params
+        self._loop_params = params
+        self.gain_scale = 1.0
         self._law = build_law(params)
+        self._estimator = self._build_estimator()
         self.stage = Stage.IDLE
         self.goal: Goal | None = None
         self._last_time_s: float | None = None
+        self._last_now_s: float | None = None
+        self._estimate_figures = (0.0, 0.0, 0.0, 0.0)
+        self._seen_pose: tuple | None = None
+
+    def _build_estimator(self) -> PoseEstimator | None:
+        if self._params.estimator == "none":
+            return None
+        return PoseEstimator(self._plant, self._params.estimator_params)
+
+    @property
+    def estimator(self) -> PoseEstimator | None:
+        """The pose estimator in front of the laws (None with ``estimator=none``)."""
+        return self._estimator
 
     # -- configuration -------------------------------------------------------------------
 
@@ -403,24 +588,39 @@ class Mission:
         """
         if not isinstance(params, MissionParams):
             raise ValueError("params must be a MissionParams")
+        estimator_changed = (params.estimator, params.estimator_params) != (
+            self._params.estimator,
+            self._params.estimator_params,
+        )
         self._params = params
-        self._law = build_law(params)
+        self._loop_params = scaled_gains(params, self.gain_scale)
+        self._law = build_law(self._loop_params)
+        if estimator_changed:
+            self._estimator = self._build_estimator()
 
     def set_goal(self, goal: Goal) -> None:
         """Start (or restart) a mission toward ``goal`` from ALIGN; integrators reset."""
         if not isinstance(goal, Goal):
             raise ValueError("goal must be a Goal")
         self.goal = goal
+        self._goal_floats = (tuple(goal.position_m.tolist()), tuple(goal.approach.tolist()))
         self._enter(Stage.ALIGN)
 
     def cancel(self) -> None:
         """Drop the goal and go IDLE (zero rates)."""
         self.goal = None
         self._enter(Stage.IDLE)
+        self._command_zero()
+
+    def _command_zero(self) -> None:
+        """Tell the estimator the helices stop (from the last time rates were commanded)."""
+        if self._estimator is not None and self._last_now_s is not None:
+            self._estimator.command(self._last_now_s, (0.0, 0.0, 0.0))
 
     def fault(self, reason: str) -> MissionOutput:
         """Go to FAULT with ``reason`` and return the zero-rate output."""
         self._enter(Stage.FAULT)
+        self._command_zero()
         return MissionOutput(
             rates_hz=_ZERO3.copy(),
             stage=Stage.FAULT,
@@ -442,17 +642,25 @@ class Mission:
             goal.angle_tolerance_rad or params.angle_tolerance_rad,
         )
 
-    def update(self, t_s: float, position_m, orientation_xyzw) -> MissionOutput:
+    def update(
+        self, t_s: float, position_m, orientation_xyzw, now_s: float | None = None
+    ) -> MissionOutput:
         """One control step from a pose measured at ``t_s``.
 
         Parameters
         ----------
         t_s : float
-            Measurement time [s]; must increase strictly from call to call.
+            Time the pose was true (its stamp) [s]. Without the estimator it must increase
+            strictly from call to call; with it, an older or repeated stamp is ignored by the
+            estimator (the prediction of the newer state is used).
         position_m : array_like, shape (3,)
             Body centre, world frame [m].
         orientation_xyzw : array_like, shape (4,)
             World-from-body quaternion (normalised here).
+        now_s : float, optional
+            Time the rates returned will act from [s], on the clock of ``t_s`` (the
+            controller's clock at receipt); must not decrease. The estimator predicts the pose
+            to it. Default: ``t_s + estimator_latency_s``.
 
         Returns
         -------
@@ -481,11 +689,49 @@ class Mission:
         norm = math.sqrt(qx * qx + qy * qy + qz * qz + qw * qw)
         if norm < 1e-9:
             return self.fault("orientation quaternion has zero norm")
-        last = self._last_time_s
-        self._last_time_s = t
-        if last is not None and t <= last:
-            return self.fault(f"time stamp not increasing: {t!r} after {last!r}")
-        dt_s = 0.0 if last is None else t - last
+        estimator = self._estimator
+        if estimator is None:
+            last = self._last_time_s
+            self._last_time_s = t
+            if last is not None and t <= last:
+                return self.fault(f"time stamp not increasing: {t!r} after {last!r}")
+            dt_s = 0.0 if last is None else t - last
+        else:
+            now = t + self._params.estimator_latency_s if now_s is None else float(now_s)
+            if not math.isfinite(now) or now < t:
+                return self.fault(f"time now {now!r} is not finite or before the stamp {t!r}")
+            last = self._last_now_s
+            if last is not None and now < last:
+                return self.fault(f"time now not increasing: {now!r} after {last!r}")
+            self._last_now_s = now
+            dt_s = 0.0 if last is None else now - last
+            inverse = 1.0 / norm
+            estimate = estimator.update(
+                t, (px, py, pz), (qx * inverse, qy * inverse, qz * inverse, qw * inverse), now
+            )
+            (px, py, pz), (qx, qy, qz, qw) = estimate.position_m, estimate.orientation_xyzw
+            norm = 1.0
+            self._seen_pose = (
+                estimate.stamp_position_m,
+                estimate.stamp_orientation_xyzw,
+                estimate.angle_std_rad,
+            )
+            self._schedule(estimate.pose_rate_hz, estimate.latency_s)
+            self._estimate_figures = (
+                estimate.latency_s,
+                estimate.pose_rate_hz,
+                estimate.innovation_m,
+                estimate.innovation_rad,
+            )
+            output = self._stage_output(dt_s, (px, py, pz), (qx, qy, qz, qw), norm)
+            estimator.command(now, output.rates_hz.tolist())
+            return output
+        return self._stage_output(dt_s, (px, py, pz), (qx, qy, qz, qw), norm)
+
+    def _stage_output(self, dt_s: float, position: tuple, quaternion: tuple, norm: float):
+        """The stage machine's output for a checked pose (``quaternion / norm`` is unit)."""
+        px, py, pz = position
+        qx, qy, qz, qw = quaternion
         if self.stage == Stage.FAULT:
             self._enter(Stage.ALIGN if self.goal is not None else Stage.IDLE)
         if self.goal is None:
@@ -497,16 +743,45 @@ class Mission:
         axes = quat_to_axes((qx / norm, qy / norm, qz / norm, qw / norm))
         return self._step(dt_s, (px, py, pz), axes)
 
+    def _schedule(self, pose_rate_hz: float, latency_s: float) -> None:
+        """Scale the loop gains to the measured pose rate and latency (:func:`gain_scale`);
+        the laws are rebuilt (integrators restart) only on a change beyond 5 %."""
+        estimator = self._estimator
+        if estimator is None:
+            return
+        scale = gain_scale(
+            self._params, self._plant, pose_rate_hz, latency_s, estimator.prediction_error
+        )
+        if abs(scale - self.gain_scale) > _SCHEDULE_STEP * self.gain_scale:
+            self.gain_scale = scale
+            self._loop_params = scaled_gains(self._params, scale)
+            self._law = build_law(self._loop_params)
+
+    def _approach_seen_within(self, angle_tolerance_rad: float) -> bool:
+        """With the estimator: was the approach within ``angle_tolerance_rad`` already at the
+        newest stamp, by the filtered (not predicted) pose, with ``hold_confidence_sigmas``
+        of its uncertainty to spare? HOLD is only declared when the sensor has seen it too:
+        the prediction over the latency carries the model's error, the filtered pose does
+        not, and noise must not open the door."""
+        seen = self._seen_pose
+        if seen is None:
+            return True
+        x_axis = quat_to_axes(seen[1])[0]
+        # The heading error has two axes' worth of estimation error.
+        margin = self._params.hold_confidence_sigmas * math.sqrt(2.0) * seen[2]
+        return heading_error_unchecked(x_axis, self._goal_floats[1]) + margin <= (
+            angle_tolerance_rad
+        )
+
     def _step(self, dt_s: float, position: tuple, axes: tuple) -> MissionOutput:
         """One step toward the goal; ``position`` [m] and the body ``axes`` (world
         coordinates, see ``quat_to_axes``) as float tuples: plain floats throughout, array
         calls cost more than this arithmetic on every pose."""
-        params = self._params
-        goal = self.goal
+        params = self._loop_params
         position_tolerance_m, angle_tolerance_rad = self._tolerances()
-        delta = tuple(g - p for g, p in zip(goal.position_m.tolist(), position))
+        (gx, gy, gz), approach = self._goal_floats
+        delta = (gx - position[0], gy - position[1], gz - position[2])
         distance = math.sqrt(delta[0] * delta[0] + delta[1] * delta[1] + delta[2] * delta[2])
-        approach = tuple(goal.approach.tolist())
         x_axis = axes[0]
         approach_error = heading_error_unchecked(x_axis, approach)
         for _ in range(len(Stage)):
@@ -525,11 +800,21 @@ class Mission:
                     (0.0, 0.0, 0.0), "none", approach_error, distance, (0.0, 0.0, 0.0), (0.0, 0.0)
                 )
             if stage == Stage.ORIENT:
-                if approach_error <= angle_tolerance_rad:
+                if approach_error <= angle_tolerance_rad and self._approach_seen_within(
+                    angle_tolerance_rad
+                ):
                     self._enter(Stage.HOLD)
                     continue
                 errors = helix_errors_unchecked(axes, approach)
                 rates = self._law.update(errors, dt_s)
+                if params.hold_gain_hz_per_m > 0.0 and self._estimator is not None:
+                    # Hold the position along body +X while turning: a weak helix makes a
+                    # "pure" rotation swim; the common rate cancels it (the law's rates keep
+                    # their zero sum, scaled down only if the limit needs it).
+                    along = delta[0] * x_axis[0] + delta[1] * x_axis[1] + delta[2] * x_axis[2]
+                    rates = saturate_about(
+                        params.hold_gain_hz_per_m * along, rates, params.omega_max_hz
+                    )
                 return self._output(
                     rates, self._law.active, approach_error, distance, errors, self._law.gains
                 )
@@ -582,4 +867,8 @@ class Mission:
             errors=np.asarray(errors, dtype=float),
             kp=float(gains[0]),
             ki=float(gains[1]),
+            latency_s=self._estimate_figures[0],
+            pose_rate_hz=self._estimate_figures[1],
+            innovation_m=self._estimate_figures[2],
+            innovation_rad=self._estimate_figures[3],
         )

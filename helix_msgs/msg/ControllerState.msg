@@ -41,3 +41,12 @@ string fault_reason
 # Id of the goal pursued (UUID string, 8-4-4-4-12 hex): the ReachPose action goal's id, or one
 # the controller gave a goal / goal_pose topic message; empty without a goal.
 string goal_id
+
+# The pose estimator in front of the laws (all 0 with estimator "none"): the sensor latency
+# it estimates from the pose stamps against its clock [s], the pose rate it gets [Hz], and
+# the size of its last correction (measured minus predicted pose at the frame's stamp) in
+# position [m] and orientation [rad].
+float64 estimated_latency_s
+float64 pose_rate_hz
+float64 innovation_position_m
+float64 innovation_angle_rad

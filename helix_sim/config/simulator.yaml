@@ -5,8 +5,6 @@
   ros__parameters:
     # frame_id of pose and pose_truth
     world_frame: "world"
-    # pose publication rate, sim time [Hz]; (0, 10000]
-    pose_rate_hz: 100.0
     # plant integration rate, sim time (step = 1 / this) [Hz]; [1, 100000]
     integration_rate_hz: 1000.0
     # sim seconds per wall second (> 1: faster than real time); [0.01, 100]
@@ -55,11 +53,21 @@
     brownian_rotation_rad2ps: 0.0
     # first-order lag of the helix rates (0 = none) [s]; [0, 10]
     actuator_time_constant_s: 0.0
+    # sensor frame rate (sim time) [Hz]; (0, 10000]
+    pose_rate_hz: 100.0
+    # mean sensor latency (pose true -> delivered) [s]; [0, 10]
+    latency_s: 0.0
+    # latency uniform in latency_s +- this (<= latency_s); frames stay in order [s]; [0, 10]
+    latency_jitter_s: 0.0
+    # probability a frame is lost; [0, 0.99]
+    frame_drop_probability: 0.0
     # pose position noise std, per axis [m]; [0, 0.001]
     position_noise_m: 0.0
     # pose angle noise std, per axis [rad]; [0, 0.5]
     angle_noise_rad: 0.0
-    # pose measurement latency [s]; [0, 1]
-    latency_s: 0.0
+    # start of a sensor outage [s]; [-1e+09, 1e+09]
+    outage_start_s: 0.0
+    # length of the outage (0 = none; 1e9 = until the parameters change) [s]; [0, 1e+09]
+    outage_duration_s: 0.0
     # seed of all plant and sensor randomness; [0, 2.14748e+09]
     seed: 0

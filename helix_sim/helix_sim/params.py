@@ -112,30 +112,119 @@ DISTURBANCE_PARAMETERS: tuple[ParamSpec, ...] = (
 )
 
 
+#: Upper bounds that keep every accepted sensor value serviceable (bounded memory and work).
+MAX_POSE_RATE_HZ = 10000.0
+MAX_LATENCY_S = 10.0
+
+
 @dataclass(frozen=True)
 class SensorParams:
-    """The pose sensor (a camera localizer); perfect by default.
+    """The pose sensor (a camera localizer); a perfect 100 Hz sensor by default.
+
+    One model (:class:`helix_sim.camera_model.CameraModel`) uses these everywhere: the
+    plant's sensor, the headless runner and the ``camera_standin`` node.
 
     Attributes
     ----------
+    pose_rate_hz : float
+        Frame rate [Hz], in (0, 10000]; independent of the integration and control rates.
+    latency_s : float
+        Mean time from the moment a pose was true to its delivery [s], in [0, 10].
+    latency_jitter_s : float
+        Half-width of the uniform latency spread [s]: each frame's latency is uniform in
+        ``[latency_s - latency_jitter_s, latency_s + latency_jitter_s]``; in [0, latency_s].
+        Frames stay in order (first in, first out).
+    frame_drop_probability : float
+        Probability that a frame is lost, independently, in [0, 1).
     position_noise_m : float
         Standard deviation of the position noise on each world axis [m] (>= 0).
     angle_noise_rad : float
         Standard deviation of each component of the body-frame rotation-vector noise applied
         to the measured orientation [rad] (>= 0).
-    latency_s : float
-        The reported pose is the true pose this long ago [s] (>= 0).
+    outage_start_s : float
+        Start of a sensor outage [s, the sensor's clock]; finite.
+    outage_duration_s : float
+        Length of the outage [s], >= 0 (0: none; ``inf``: until the parameters change).
     """
 
+    pose_rate_hz: float = 100.0
+    latency_s: float = 0.0
+    latency_jitter_s: float = 0.0
+    frame_drop_probability: float = 0.0
     position_noise_m: float = 0.0
     angle_noise_rad: float = 0.0
-    latency_s: float = 0.0
+    outage_start_s: float = 0.0
+    outage_duration_s: float = 0.0
 
     def __post_init__(self) -> None:
         check_fields(self, SENSOR_PARAMETERS)
+        if self.latency_jitter_s > self.latency_s:
+            raise ValueError(
+                f"latency_jitter_s ({self.latency_jitter_s:g}) must not exceed "
+                f"latency_s ({self.latency_s:g})"
+            )
+
+    @property
+    def period_s(self) -> float:
+        """Time between frames [s]."""
+        return 1.0 / self.pose_rate_hz
+
+    def in_outage(self, t_s: float) -> bool:
+        """True if a frame stamped ``t_s`` falls in the outage."""
+        return (
+            self.outage_duration_s > 0.0
+            and self.outage_start_s <= t_s < self.outage_start_s + self.outage_duration_s
+        )
+
+    @property
+    def is_perfect(self) -> bool:
+        """No latency, no noise, no drops, no outage: every frame is the truth, at once."""
+        return (
+            self.latency_s == 0.0
+            and self.position_noise_m == 0.0
+            and self.angle_noise_rad == 0.0
+            and self.frame_drop_probability == 0.0
+            and self.outage_duration_s == 0.0
+        )
 
 
 SENSOR_PARAMETERS: tuple[ParamSpec, ...] = (
+    field_spec(
+        SensorParams,
+        "pose_rate_hz",
+        "float",
+        "sensor frame rate (sim time)",
+        "Hz",
+        low=0.0,
+        high=MAX_POSE_RATE_HZ,
+        low_exclusive=True,
+    ),
+    field_spec(
+        SensorParams,
+        "latency_s",
+        "float",
+        "mean sensor latency (pose true -> delivered)",
+        "s",
+        low=0.0,
+        high=MAX_LATENCY_S,
+    ),
+    field_spec(
+        SensorParams,
+        "latency_jitter_s",
+        "float",
+        "latency uniform in latency_s +- this (<= latency_s); frames stay in order",
+        "s",
+        low=0.0,
+        high=MAX_LATENCY_S,
+    ),
+    field_spec(
+        SensorParams,
+        "frame_drop_probability",
+        "float",
+        "probability a frame is lost",
+        low=0.0,
+        high=0.99,
+    ),
     field_spec(
         SensorParams,
         "position_noise_m",
@@ -155,7 +244,16 @@ SENSOR_PARAMETERS: tuple[ParamSpec, ...] = (
         high=0.5,
     ),
     field_spec(
-        SensorParams, "latency_s", "float", "pose measurement latency", "s", low=0.0, high=1.0
+        SensorParams, "outage_start_s", "float", "start of a sensor outage", "s", low=-1e9, high=1e9
+    ),
+    field_spec(
+        SensorParams,
+        "outage_duration_s",
+        "float",
+        "length of the outage (0 = none; 1e9 = until the parameters change)",
+        "s",
+        low=0.0,
+        high=1e9,
     ),
 )
 

@@ -59,16 +59,6 @@ from helix_sim.plant import Plant
 NODE_PARAMETERS: tuple[ParamSpec, ...] = (
     ParamSpec("world_frame", "str", "world", "frame_id of pose and pose_truth"),
     ParamSpec(
-        "pose_rate_hz",
-        "float",
-        100.0,
-        "pose publication rate, sim time",
-        "Hz",
-        low=0.0,
-        high=10000.0,
-        low_exclusive=True,
-    ),
-    ParamSpec(
         "integration_rate_hz",
         "float",
         1000.0,

@@ -49,6 +49,10 @@ def test_controller_state_fields_and_stage_constants():
         "rates_hz": "double[3]",
         "fault_reason": "string",
         "goal_id": "string",
+        "estimated_latency_s": "double",
+        "pose_rate_hz": "double",
+        "innovation_position_m": "double",
+        "innovation_angle_rad": "double",
     }
     stages = [
         ControllerState.IDLE,

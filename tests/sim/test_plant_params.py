@@ -30,7 +30,8 @@ def test_defaults_are_the_printed_coefficients_and_all_disturbances_are_off():
         brownian_rotation_rad2ps=0,
         actuator_time_constant_s=0,
     )
-    assert config.sensor == SensorParams(0.0, 0.0, 0.0)
+    assert config.sensor == SensorParams(pose_rate_hz=100.0, latency_s=0.0, position_noise_m=0.0)
+    assert config.sensor.is_perfect
     assert config.seed == 0
 
 
@@ -71,7 +72,7 @@ def test_millimetre_lengths_convert_to_si():
             {"angle_noise_rad": math.nan},
             r"angle_noise_rad must be in \[0, 0.5\] rad, got nan",
         ),
-        (SensorParams, {"latency_s": -0.1}, r"latency_s must be in \[0, 1\] s"),
+        (SensorParams, {"latency_s": -0.1}, r"latency_s must be in \[0, 10\] s"),
         (SimConfig, {"seed": -1}, r"seed must be in \[0, 2.14748e\+09\]"),
         (SimConfig, {"seed": 1.5}, "seed must be an integer"),
         (SimConfig, {"plant": DisturbanceParams()}, "plant must be a PlantParams"),
@@ -158,7 +159,7 @@ def test_every_number_has_a_finite_range_that_holds_its_default():
     "overrides, match",
     [
         ({"c1": "-1"}, r"c1 must be in \(0, 1\] mm/s/Hz, got -1"),
-        ({"latency_s": "1e9"}, r"latency_s must be in \[0, 1\] s, got 1000000000"),
+        ({"latency_s": "1e9"}, r"latency_s must be in \[0, 10\] s, got 1000000000"),
         ({"thrust_efficiency": "1,1,1e9"}, r"thrust_efficiency\[2\] must be in \[0, 2\]"),
     ],
 )

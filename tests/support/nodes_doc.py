@@ -15,9 +15,12 @@ from __future__ import annotations
 import sys
 from pathlib import Path
 
-from helix_core.parameters import markdown_table, parameters_yaml
-
 ROOT = Path(__file__).resolve().parents[2]
+if __name__ == "__main__":  # the sources, not an installed overlay that may be older
+    sys.path[:0] = [str(p) for p in sorted(ROOT.glob("helix_*")) if (p / "setup.py").is_file()]
+
+from helix_core.parameters import markdown_table, parameters_yaml  # noqa: E402
+
 DOC = ROOT / "docs" / "nodes.md"
 README = ROOT / "README.md"
 PLANT_DOC = ROOT / "docs" / "plant.md"
@@ -102,6 +105,4 @@ def main(argv: list[str]) -> int:
 
 
 if __name__ == "__main__":
-    # The sources, not an installed overlay that may be older.
-    sys.path[:0] = [str(p) for p in sorted(ROOT.glob("helix_*")) if (p / "setup.py").is_file()]
     raise SystemExit(main(sys.argv[1:]))
