@@ -11,6 +11,8 @@
     wall_pose_timeout_s: 2.0
     # a pose stamp further than this ahead of the node clock is rejected [s]; (0, 10]
     max_future_s: 0.5
+    # a pose stamp further than this behind the node clock is from an unsynchronised clock: the estimator then predicts no latency (warning) [s]; (0, 10]
+    max_latency_s: 1.0
     # lower corner of the box goals must lie in, world frame [m]; [-1, 1]
     workspace_min_m: [-0.05, -0.05, -0.05]
     # upper corner of the box goals must lie in, world frame [m]; [-1, 1]

@@ -123,6 +123,17 @@ NODE_PARAMETERS: tuple[ParamSpec, ...] = (
         low_exclusive=True,
     ),
     ParamSpec(
+        "max_latency_s",
+        "float",
+        1.0,
+        "a pose stamp further than this behind the node clock is from an unsynchronised "
+        "clock: the estimator then predicts no latency (warning)",
+        "s",
+        low=0.0,
+        high=10.0,
+        low_exclusive=True,
+    ),
+    ParamSpec(
         "workspace_min_m",
         "float[3]",
         (-0.05, -0.05, -0.05),
@@ -174,6 +185,7 @@ def _gate_limits(values: dict) -> GateLimits:
     return GateLimits(
         world_frame=values["world_frame"],
         max_future_s=values["max_future_s"],
+        max_latency_s=values["max_latency_s"],
         workspace_min_m=values["workspace_min_m"],
         workspace_max_m=values["workspace_max_m"],
         workspace_margin_m=values["workspace_margin_m"],
@@ -360,9 +372,16 @@ class ControllerNode(Node):
         self._last_pose = (position, orientation)
         self._clock_watchdog.feed()
         self._wall_watchdog_core.feed()
-        # The rates act from now on: the estimator predicts the pose to now (never before
-        # the stamp, a clock behind the localizer's).
-        output = self._mission.update(stamp_s, position, orientation, now_s=max(now_s, stamp_s))
+        # The rates act from now on: the estimator predicts the pose to then.
+        act_s, clocks_agree = self._gate.act_time_s(stamp_s, now_s)
+        if not clocks_agree:
+            self._warn(
+                "clock",
+                f"pose stamp {now_s - stamp_s:.3f} s behind the node clock (max_latency_s "
+                f"{self._values['max_latency_s']:g}): clocks not synchronised? latency not "
+                "compensated",
+            )
+        output = self._mission.update(stamp_s, position, orientation, now_s=act_s)
         if output.stage == Stage.FAULT:  # the core refused what the gate let through
             self._fault("pose", f"{_BAD_POSE}{output.fault_reason}")
             return

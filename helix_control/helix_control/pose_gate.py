@@ -6,6 +6,11 @@ the workspace box grown by ``workspace_margin_m`` on every side (the robot may o
 box a little; a pose far outside it is a broken localizer, not a place to fly from). The
 finiteness and quaternion checks come before, in :func:`helix_ros.messages.checked_pose`.
 
+:meth:`PoseGate.act_time_s` says until when the estimator may predict a pose that passed: the
+node clock's now, unless the stamp is more than ``max_latency_s`` behind it (or ahead of it),
+which is a localizer clock not synchronised with the node's, not a latency; then the stamp
+itself (no latency compensation).
+
 Frames and units: positions in metres, world frame; times in seconds of the node clock.
 """
 
@@ -21,6 +26,7 @@ class GateLimits:
 
     world_frame: str = "world"
     max_future_s: float = 0.5
+    max_latency_s: float = 1.0
     workspace_min_m: tuple[float, float, float] = (-0.05, -0.05, -0.05)
     workspace_max_m: tuple[float, float, float] = (0.05, 0.05, 0.05)
     workspace_margin_m: float = 0.01
@@ -89,3 +95,11 @@ class PoseGate:
                 f"{limits.workspace_margin_m:g})"
             )
         self._last_stamp_s = stamp_s
+
+    def act_time_s(self, stamp_s: float, now_s: float) -> tuple[float, bool]:
+        """``(time the rates act [s], clocks agree)`` for a pose stamped ``stamp_s`` that passed
+        at node time ``now_s``: ``max(now_s, stamp_s)`` while the stamp is at most
+        ``max_latency_s`` old; ``stamp_s`` and ``False`` beyond (no latency compensation)."""
+        if now_s - stamp_s > self.limits.max_latency_s:
+            return stamp_s, False
+        return max(now_s, stamp_s), True

@@ -144,7 +144,7 @@ class SensorParams:
     outage_start_s : float
         Start of a sensor outage [s, the sensor's clock]; finite.
     outage_duration_s : float
-        Length of the outage [s], >= 0 (0: none; ``inf``: until the parameters change).
+        Length of the outage [s], >= 0 (0: none; 1e9: for good, until the parameters change).
     """
 
     pose_rate_hz: float = 100.0

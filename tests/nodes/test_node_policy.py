@@ -67,6 +67,21 @@ def test_pose_gate_restart_takes_any_stamp():
 # -- watchdog --------------------------------------------------------------------------
 
 
+@pytest.mark.parametrize(
+    "stamp_s, now_s, expected",
+    [
+        (10.0, 10.03, (10.03, True)),  # 30 ms latency: predict to now
+        (10.0, 9.99, (10.0, True)),  # localizer clock a little ahead: not before the stamp
+        (10.0, 11.0, (11.0, True)),  # max_latency_s itself
+        (10.0, 11.5, (10.0, False)),  # older than max_latency_s: clocks differ, no prediction
+        (1.0, 1.8e9, (1.0, False)),  # stamps of another epoch (wall clock vs a counter)
+        (3.0, 0.0, (3.0, True)),  # sim time not started
+    ],
+)
+def test_pose_gate_act_time_is_now_unless_the_clocks_disagree(stamp_s, now_s, expected):
+    assert PoseGate(GateLimits(max_latency_s=1.0)).act_time_s(stamp_s, now_s) == expected
+
+
 def test_watchdog_faults_after_the_timeout_of_silence_and_recovers():
     dog = PoseWatchdog(0.25)
     assert dog.tick(10.0) is None  # first tick starts the count
