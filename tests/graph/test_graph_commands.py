@@ -71,7 +71,7 @@ def test_goal_without_a_controller_times_out_with_3(ros_env):
         timeout=60,
     )
     assert result.returncode == 3
-    assert "no subscriber on /helix/goal" in result.stderr
+    assert "no action server /helix/reach_pose within 1.5 s" in result.stderr
 
 
 def _run_against_controller(ros_context, ros_env, args, **overrides):
@@ -104,7 +104,7 @@ def test_goal_outside_the_workspace_exits_1_with_the_reason(ros_context, ros_env
 def test_goal_without_wait_is_delivered_and_returns_0(ros_context, ros_env):
     child, goal = _run_against_controller(ros_context, ros_env, FIG6 + ["--timeout", "30"])
     assert child.process.returncode == 0, child.output()
-    assert "sent to /helix/goal" in child.output()
+    assert "sent to /helix/reach_pose, accepted as" in child.output()
     np.testing.assert_allclose(goal.position_m, (-0.010, -0.015, 0.020))
     np.testing.assert_allclose(goal.approach, np.array((4, 7, -4)) / 9.0)
 
