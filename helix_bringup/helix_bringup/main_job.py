@@ -416,7 +416,7 @@ def headless_reference(plan: Plan) -> dict:
         return run_setup(setup)[1]
     goal = Goal(np.array(plan.goal_position_m), np.array(plan.goal_approach))
     start = (0.0, 0.0, 0.0, 1.0)  # the simulator's initial orientation: body +X = world +X
-    trace = run_mission(setup.params, setup.sim, start, goal, setup.case.duration_s, setup.dt_s)
+    trace = run_mission(setup.params, setup.sim, start, goal, setup.case.duration_s)
     return trace_metrics(
         trace, plan.goal_approach, plan.goal_position_m, setup.params.angle_tolerance_rad
     )

@@ -78,6 +78,21 @@ def test_the_table_shows_both_columns(fig6):
     _, _, metrics = fig6
     text = format_summary(metrics, None)
     assert "total time to HOLD" in text and text.splitlines()[0].split() == ["graph", "headless"]
-    assert "11.14 s  -" in text
+    total = f"{metrics['total_time_s']:.4g}"
+    assert f"{total} s  -" in text
     both = format_summary(metrics, metrics).splitlines()
-    assert any(line.split()[-2:] == ["11.14", "s"] for line in both)
+    assert any(line.split()[-4:] == [total, "s", total, "s"] for line in both)
+
+
+def test_the_headless_reference_of_another_goal_flies_that_goal():
+    """`make demo DEMO_ARGS="--position ... --approach ..."` compares with a headless run of
+    that goal (not Fig. 6), through the same closed loop."""
+    from helix_bringup.main_job import build_parser, headless_reference, make_plan
+
+    args = build_parser().parse_args(["--position", "0.004", "0", "0", "--approach", "0", "1", "0"])
+    plan = make_plan(args)
+    assert not plan.is_fig6
+    metrics = headless_reference(plan)
+    assert metrics["converged"] and metrics["total_time_s"] < 10.0
+    assert metrics["final_position_error_m"] < 5e-6
+    assert metrics["final_heading_error_deg"] < 0.05

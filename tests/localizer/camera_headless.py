@@ -24,10 +24,6 @@ from helix_sim.plant import Plant
 FIG6_POSITION_M = (-0.010, -0.015, 0.020)
 FIG6_APPROACH = (4.0 / 9.0, 7.0 / 9.0, -4.0 / 9.0)
 
-#: Hand-retuned gains the camera graph test (test_camera_localizer.py) still imports; with
-#: the estimator the shipped defaults settle behind the camera (test_camera_headless.py).
-CAMERA_TUNING = {"coarse_p_gain": 100.0, "swim_gain_hz_per_m": 1.0e5, "angle_tolerance_rad": 0.005}
-
 
 @dataclass
 class Outcome:

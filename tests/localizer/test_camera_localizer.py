@@ -6,15 +6,16 @@ Four OS processes, the installed executables, in /helix on the test's own domain
 - ``camera_standin`` watching that truth (``-r pose_truth:=pose``) and publishing
   ``camera/pose`` at 30 Hz with 2 um / 2 mrad noise, 20-50 ms latency (sim time) and 5 %
   dropped frames;
-- ``controller`` fed from the camera (``-r pose:=camera/pose``) with the camera tuning of
-  ``docs/localizer.md``;
+- ``controller`` fed from the camera (``-r pose:=camera/pose``) with its shipped defaults
+  (gains, tolerances, the estimator); only ``pose_timeout_s`` is raised, see below;
 - the ``goal`` command with ``--wait``.
 
 The test listens to the truth, the camera, the rates and the controller state. It asserts
-HOLD with the true errors within the stated tolerance (10 um, 0.01 rad), then switches the
-camera off (its outage parameters) and asserts FAULT "stale pose" with zero rates within
-``pose_timeout_s`` plus a margin, and a new HOLD once frames return. The figures it measures
-go to the log (``-s`` or ``-rA`` shows them) and into docs/localizer.md.
+HOLD with the true errors within 10 um and 0.1 deg, five missions in a row (the simulator's
+``reset`` puts the robot back at the start; the controller keeps its goal and flies it
+again), then switches the camera off (its outage parameters) and asserts FAULT "stale pose"
+with zero rates within ``pose_timeout_s`` plus a margin, and a new HOLD once frames return.
+The figures it measures go to the log (``-s`` or ``-rA`` shows them) and into docs/localizer.md.
 """
 
 from __future__ import annotations
@@ -23,7 +24,7 @@ import math
 
 import numpy as np
 import pytest
-from camera_headless import CAMERA_TUNING, FIG6_APPROACH, FIG6_POSITION_M
+from camera_headless import FIG6_APPROACH, FIG6_POSITION_M
 
 from helix_bringup.graph import GraphOptions, graph_nodes, node_command
 from support.processes import Child, executable, running
@@ -55,9 +56,10 @@ FAULT_MARGIN_S = 0.25  # sim time, for message delivery and /clock steps
 OUTAGE_S = 1.5
 OUTAGE_LEAD_S = 0.2
 HOLD_FOR_S = 1.0
-# Stated tolerance (see test_camera_headless.py): 2 x the controller's tolerances.
+# What a mission behind the camera must end within (issue 13): true errors.
 POSITION_TOLERANCE_M = 10e-6
-APPROACH_TOLERANCE_RAD = 0.01
+APPROACH_TOLERANCE_RAD = math.radians(0.1)
+MISSIONS = 5
 HOLD, FAULT = 4, 5
 
 
@@ -71,13 +73,13 @@ def _ros_args(*pairs, remaps=()):
 
 
 def _commands():
-    """Simulator and controller from the graph spec (the camera tuning as the controller's
-    extra parameters, its pose remapped onto the camera), the camera stand-in beside them."""
+    """Simulator and controller from the graph spec (the controller with its shipped gains and
+    tolerances, its pose remapped onto the camera), the camera stand-in beside them."""
     options = GraphOptions(
         real_time_factor=REAL_TIME_FACTOR,
         extra={
             "simulator": {"tick_rate_hz": TICK_RATE_HZ},  # it owns the clock
-            "controller": {**CAMERA_TUNING, "pose_timeout_s": POSE_TIMEOUT_S},
+            "controller": {"pose_timeout_s": POSE_TIMEOUT_S},
         },
     )
     simulator, controller = graph_nodes(options)
@@ -146,6 +148,38 @@ def _true_errors(truth_msg):
     position, orientation = pose_from_msg(truth_msg)
     distance = float(np.linalg.norm(position - np.array(FIG6_POSITION_M)))
     return distance, heading_error_rad(quat_to_matrix(orientation), np.array(FIG6_APPROACH))
+
+
+def _check_mission(recorder, report, number: int, after_s: float) -> None:
+    """The mission that started after ``after_s`` (sim time) is in HOLD within the true
+    tolerances; one report line with its time and errors."""
+    position_error_m, approach_error_rad = _true_errors(recorder.truth[-1][1])
+    states = [msg for _, msg in recorder.states if _stamp(msg) >= after_s]
+    start = next(_stamp(m) for m in states if m.stage_name == "ALIGN")
+    first_hold = next(_stamp(m) for m in states if m.stage == HOLD and _stamp(m) > start)
+    stages = [m.stage_name for m in states]
+    changes = sum(a != b for a, b in zip(stages, stages[1:]))
+    report.append(
+        f"mission {number}: HOLD {first_hold - start:.2f} s (sim) after ALIGN, "
+        f"{changes} stage changes; true errors after {HOLD_FOR_S:g} s of "
+        f"HOLD: position {position_error_m * 1e6:.2f} um, approach "
+        f"{math.degrees(approach_error_rad):.3f} deg"
+    )
+    assert position_error_m < POSITION_TOLERANCE_M, report
+    assert approach_error_rad < APPROACH_TOLERANCE_RAD, report
+
+
+def _reset_simulator(node, executor) -> None:
+    from helix_msgs.srv import ResetPose
+
+    client = node.create_client(ResetPose, "reset")
+    try:
+        assert client.wait_for_service(timeout_sec=10.0)
+        future = client.call_async(ResetPose.Request(use_initial_pose=True))
+        assert spin_until(executor, future.done, 10.0)
+        assert future.result().success, future.result().message
+    finally:
+        node.destroy_client(client)
 
 
 def _set_camera(node, executor, **values):
@@ -217,20 +251,25 @@ def test_fig6_mission_and_outage_behind_a_camera_like_localizer(ros_context, ros
             assert spin_until(
                 executor, lambda: recorder.stage_held_for(HOLD, HOLD_FOR_S) or not alive(), 60.0
             ), logs()
-            position_error_m, approach_error_rad = _true_errors(recorder.truth[-1][1])
-            states = [msg for _, msg in recorder.states]
-            start = next(_stamp(m) for m in states if m.stage_name == "ALIGN")
-            first_hold = next(_stamp(m) for m in states if m.stage == HOLD)
-            stages = [m.stage_name for m in states]
-            changes = sum(a != b for a, b in zip(stages, stages[1:]))
-            report.append(
-                f"mission: HOLD {first_hold - start:.2f} s (sim) after the goal, "
-                f"{changes} stage changes; true errors after {HOLD_FOR_S:g} s of "
-                f"HOLD: position {position_error_m * 1e6:.2f} um, approach "
-                f"{math.degrees(approach_error_rad):.3f} deg"
-            )
-            assert position_error_m < POSITION_TOLERANCE_M, report
-            assert approach_error_rad < APPROACH_TOLERANCE_RAD, report
+            _check_mission(recorder, report, 1, after_s=-math.inf)
+            for mission in range(2, MISSIONS + 1):
+                reset_at = node.get_clock().now().nanoseconds * 1e-9
+                _reset_simulator(node, executor)
+                assert spin_until(
+                    executor,
+                    lambda reset_at=reset_at: (
+                        (
+                            recorder.stage_held_for(HOLD, HOLD_FOR_S, after_s=reset_at)
+                            and any(
+                                m.stage_name == "ALIGN" and _stamp(m) >= reset_at
+                                for _, m in recorder.states
+                            )
+                        )
+                        or not alive()
+                    ),
+                    120.0,
+                ), logs()
+                _check_mission(recorder, report, mission, after_s=reset_at)
 
             # -- what the controller was fed -----------------------------------------------
             frame_stamps = np.array([_stamp(m) for _, m in recorder.frames])
