@@ -271,8 +271,8 @@ class FuzzyPILaw:
             kp, ki = self.surface.gains(magnitudes[k], self._rate_per_s[k])
             self._kp[k], self._ki[k] = kp * self.kp_scale, ki * self.ki_scale
             raw_rates[k] = pi_output(self._kp[k], self._integral_hz[k], errs[k])
-        raw = (raw_rates[0], raw_rates[1], -raw_rates[0] - raw_rates[1])
-        rates = _saturated(raw, self.omega_max_hz)
+        commanded = (raw_rates[0], raw_rates[1], -raw_rates[0] - raw_rates[1])
+        rates = _saturated(commanded, self.omega_max_hz)
         if dt_s > 0.0:
             for k in range(2):
                 self._integral_hz[k] = pi_state_update(
@@ -280,7 +280,7 @@ class FuzzyPILaw:
                     errs[k],
                     self._ki[k],
                     dt_s,
-                    rates[k] - raw[k],
+                    rates[k] - commanded[k],
                     self.antiwindup_time_s,
                 )
         return np.array(rates)

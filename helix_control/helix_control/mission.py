@@ -395,7 +395,7 @@ def mission_params_from_overrides(
         For an unknown name (the message lists the known ones) or an invalid value.
     """
     params = MissionParams() if base is None else base
-    converted = parse_overrides(_SPECS, overrides, "mission parameter")
+    converted: dict = parse_overrides(_SPECS, overrides, "mission parameter")
     return dataclasses.replace(params, **converted)
 
 
@@ -637,6 +637,7 @@ class Mission:
 
     def _tolerances(self) -> tuple[float, float]:
         goal, params = self.goal, self._params
+        assert goal is not None  # only called with a goal
         return (
             goal.position_tolerance_m or params.position_tolerance_m,
             goal.angle_tolerance_rad or params.angle_tolerance_rad,

@@ -444,7 +444,8 @@ def run_random(
         metrics = trace_metrics(trace, target, (0.0, 0.0, 0.0), params.angle_tolerance_rad)
         converged += bool(metrics["converged"])
         for name in WORST_OF:
-            key = math.inf if metrics[name] is None else metrics[name]
+            value = metrics[name]
+            key = math.inf if value is None else float(value)  # type: ignore[arg-type]
             if name not in worst_key or key > worst_key[name]:
                 worst_key[name], worst_index[name] = key, index
         if progress is not None:

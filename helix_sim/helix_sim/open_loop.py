@@ -129,7 +129,7 @@ def _read_schedule(path: str) -> list[tuple[float, np.ndarray]]:
             rows = [row for row in csv.reader(handle) if row and any(c.strip() for c in row)]
     except OSError as error:
         raise UsageError(f"cannot read {path}: {error.strerror}") from None
-    schedule = []
+    schedule: list[tuple[float, np.ndarray]] = []
     for number, row in enumerate(rows, start=1):
         try:
             values = [float(cell) for cell in row]
