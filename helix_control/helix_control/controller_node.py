@@ -11,6 +11,9 @@ Topics (relative; the node runs in ``/helix`` unless remapped with ``-r __ns:=/o
 - publishes ``flagella_rates`` (std_msgs/Float64MultiArray, helix 1, 2, 3 [Hz], layout
   labelled ``helix``) and ``controller_state`` (helix_msgs/ControllerState) once per pose, on
   every fault, on a new goal and on cancel;
+- publishes ``active_goal`` (helix_msgs/Goal, latched) each time it takes a goal, whatever
+  its source (``goal``, ``goal_pose``, ``reach_pose``), stamped when taken: what the Rerun
+  bridge draws;
 - service ``cancel`` (std_srvs/srv/Trigger): drop the goal, zero rates, IDLE;
 - action ``reach_pose`` (helix_msgs/action/ReachPose): a goal with an id, accepted or
   rejected after the same checks as the ``goal`` topic, feedback while it flies (stage,
@@ -65,7 +68,7 @@ from rclpy.task import Future
 from std_msgs.msg import Float64MultiArray
 from std_srvs.srv import Trigger
 
-from helix_control.conversions import goal_from_msg, goal_from_pose_msg, state_to_msg
+from helix_control.conversions import goal_from_msg, goal_from_pose_msg, goal_to_msg, state_to_msg
 from helix_control.geometry import heading_error_rad
 from helix_control.mission import (
     MISSION_PARAMETERS,
@@ -250,6 +253,7 @@ class ControllerNode(Node):
         self._rates_pub = self.create_publisher(Float64MultiArray, "flagella_rates", RATES_QOS)
         self._rates_bytes = rates_serializer()
         self._state_pub = self.create_publisher(ControllerState, "controller_state", STATE_QOS)
+        self._active_goal_pub = self.create_publisher(GoalMsg, "active_goal", GOAL_QOS)
         # The pose -> rates path reads the serialized pose (helix_ros.cdr says why). On
         # wall time it has a thread of its own (helix_ros.dedicated_subscription); on sim
         # time it stays on the executor, which handles a /clock message before the pose that
@@ -525,6 +529,9 @@ class ControllerNode(Node):
         self._mission.set_goal(goal)
         self._goal_id = goal_id
         self._active = record
+        self._active_goal_pub.publish(
+            goal_to_msg(goal, self._values["world_frame"], self._stamp_now())
+        )
         position = goal.position_m
         self.get_logger().info(
             f"new goal {goal_id} from {source}: position "

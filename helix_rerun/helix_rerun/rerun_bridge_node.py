@@ -5,6 +5,8 @@ Subscribes (relative names; the graph runs in ``/helix``)::
     pose              geometry_msgs/PoseStamped      measured pose       -> world/robot, trail
     pose_truth        geometry_msgs/PoseStamped      true pose (noise on) -> world/truth
     goal              helix_msgs/Goal (latched)      goal                -> world/goal
+    active_goal       helix_msgs/Goal (latched)      the goal the controller took (also
+                                                     from goal_pose or reach_pose) -> world/goal
     flagella_rates    std_msgs/Float64MultiArray     helix 1..3 [Hz]     -> plots/rates
     controller_state  helix_msgs/ControllerState     stage, errors, gains -> plots/*, log/stage
 
@@ -241,6 +243,11 @@ class RerunBridge(Node):
         )
         self.goal_subscription = self.create_subscription(
             GoalMsg, "goal", self.goal_callback, GOAL_QOS
+        )
+        # Goals from the reach_pose action or goal_pose never appear on `goal`: the controller
+        # republishes every goal it takes on `active_goal` (a topic goal comes twice, same data)
+        self.active_goal_subscription = self.create_subscription(
+            GoalMsg, "active_goal", self.goal_callback, GOAL_QOS
         )
         self.rates_subscription = self.create_subscription(
             Float64MultiArray, "flagella_rates", self.rates_callback, recorder_qos(RATES_QOS)

@@ -191,3 +191,22 @@ def test_topic_goals_get_ids_and_the_cancel_service_aborts_an_action_goal(arig):
     response = arig.result(handle)
     assert response.status == GoalStatus.STATUS_ABORTED
     assert response.result.reason == "cancelled by the cancel service"
+
+
+def test_the_goal_taken_is_republished_latched_on_active_goal_whatever_its_source(arig):
+    from helix_msgs.msg import Goal as GoalMsg
+    from helix_ros.qos import GOAL_QOS
+
+    taken = arig.rig.probe.listen(GoalMsg, "active_goal", GOAL_QOS)
+    arig.rig.pose()
+    arig.rig.goal(FIG6_GOAL)  # topic
+    assert arig.rig.spin_until(lambda: len(taken) == 1)
+    np.testing.assert_allclose(
+        [taken[0].position.x, taken[0].position.y, taken[0].position.z], FIG6_GOAL.position_m
+    )
+    assert not arig.send(_request(**{"position.x": 0.5})).accepted  # refused: not taken
+    handle = arig.send(_request(Goal((0.0, 0.01, 0.0), (1.0, 0.0, 0.0))))  # action
+    assert handle.accepted
+    assert arig.rig.spin_until(lambda: len(taken) == 2)
+    assert taken[1].header.frame_id == "world" and taken[1].position.y == 0.01
+    assert len(taken) == 2
