@@ -2,12 +2,13 @@
 
 Layout under the output directory ``OUT``::
 
-    OUT/runs/part-<ns>-<pid>.parquet   rows, appended as runs finish (a few rows per file)
+    OUT/runs/part-<ns>-<pid>.parquet   rows, appended as runs finish (merged into one file
+                                       when a sweep ends)
     OUT/summary.csv                    one line per grid cell (rewritten at the end of a sweep)
     OUT/.lock                          held while a sweep writes (one sweep per directory)
 
 A part is written to a hidden ``.tmp`` file and renamed into place, so a reader (or a sweep
-stopped by Ctrl-C or a crash) only ever sees whole files; a stale ``.tmp`` left by a killed
+stopped by Ctrl-C, SIGTERM or a crash) only ever sees whole files; a stale ``.tmp`` left by a killed
 process is removed when the directory is next opened. Rows are read back deduplicated by
 ``run_id`` (first file wins), which is what makes a resumed sweep skip finished runs.
 """
@@ -38,9 +39,13 @@ SUMMARY_METRICS = ("total_time_s", "final_position_error_m", "final_heading_erro
 PERCENTILES = (50, 90)
 
 
+#: The signals that stop a sweep cleanly: Ctrl-C, and what batch systems and timeouts send.
+STOP_SIGNALS = (signal.SIGINT, signal.SIGTERM)
+
+
 @contextlib.contextmanager
-def sigint_deferred() -> Iterator[None]:
-    """Hold a Ctrl-C (SIGINT) until the block is done, then raise it as KeyboardInterrupt.
+def stop_deferred() -> Iterator[None]:
+    """Hold SIGINT/SIGTERM until the block is done, then raise it as KeyboardInterrupt.
 
     Outside the main thread (where signals cannot be handled) the block runs as is.
     """
@@ -48,11 +53,15 @@ def sigint_deferred() -> Iterator[None]:
         yield
         return
     received: list[int] = []
-    previous = signal.signal(signal.SIGINT, lambda signum, frame: received.append(signum))
+    previous = {
+        signum: signal.signal(signum, lambda number, frame: received.append(number))
+        for signum in STOP_SIGNALS
+    }
     try:
         yield
     finally:
-        signal.signal(signal.SIGINT, previous)
+        for signum, handler in previous.items():
+            signal.signal(signum, handler)
     if received:
         raise KeyboardInterrupt
 
@@ -134,6 +143,27 @@ class ResultStore:
         """``run_id`` of every row written so far (finished or failed)."""
         return set(self.read_table().column("run_id").to_pylist())
 
+    def compact(self) -> None:
+        """Merge the part files into one (a long sweep leaves one per second of running).
+
+        The merged file is renamed into place before the parts are deleted; a crash between
+        the two leaves rows twice, which :meth:`read_table` reads once.
+        """
+        parts = self.part_files()
+        if len(parts) < 2:
+            return
+        table = self.read_table()
+        with stop_deferred():
+            self._write(table)
+            for path in parts:
+                path.unlink()
+
+    def _write(self, table: pa.Table) -> None:
+        name = f"part-{time.time_ns():020d}-{os.getpid()}.parquet"
+        temporary = self.runs_dir / f".{name}.tmp"
+        pq.write_table(table, temporary)
+        os.replace(temporary, self.runs_dir / name)
+
     def add(self, row: dict) -> None:
         """Buffer a finished row; write the buffer when it is due."""
         if not self._buffer:
@@ -146,14 +176,11 @@ class ResultStore:
             self.flush()
 
     def flush(self) -> None:
-        """Write the buffered rows as one whole part file (Ctrl-C waits for the rename)."""
+        """Write the buffered rows as one whole part file (a stop signal waits for the rename)."""
         if not self._buffer:
             return
-        with sigint_deferred():
-            name = f"part-{time.time_ns():020d}-{os.getpid()}.parquet"
-            temporary = self.runs_dir / f".{name}.tmp"
-            pq.write_table(pa.table(_columns(self._buffer)), temporary)
-            os.replace(temporary, self.runs_dir / name)
+        with stop_deferred():
+            self._write(pa.table(_columns(self._buffer)))
             self._buffer = []
 
 

@@ -41,6 +41,13 @@ time_kind : str
     ``auto`` (``duration`` with ``use_sim_time``, ``timestamp`` otherwise), ``duration``,
     ``timestamp``.
 
+Publishes ``~/status`` (diagnostic_msgs/DiagnosticStatus, latched: reliable, transient local,
+depth 1) once the node spins with its sinks attached (so a supervisor that sees it may stop
+the node at once) and again after each ``log/stage`` entry is in the recording: values
+``sink``, the sinks (``file``, ``grpc``, ...), ``last_stage`` with ``last_stage_stamp_ns`` (its
+``ros_time``) and ``logged_<topic>`` counts. A supervisor waits on it instead of reading the
+log (the main job: HOLD is recorded before it stops the graph).
+
 On SIGINT/SIGTERM the recording is flushed and its sinks closed (the ``.rrd`` gets its footer)
 before the process exits.
 
@@ -56,10 +63,12 @@ import math
 import os
 import sys
 
+from diagnostic_msgs.msg import DiagnosticStatus, KeyValue
 from geometry_msgs.msg import PoseStamped
 from rcl_interfaces.msg import ParameterDescriptor, SetParametersResult
+from rclpy.clock import Clock, ClockType
 from rclpy.node import Node
-from rclpy.qos import QoSProfile
+from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
 from std_msgs.msg import Float64MultiArray
 
 from helix_control.conversions import goal_from_msg
@@ -86,6 +95,10 @@ _WARN_THROTTLE_S = 5.0
 _NS_PER_S = 1_000_000_000
 #: Reader queue of the bridge's high-rate subscriptions [messages] (see :func:`recorder_qos`).
 RECORDER_DEPTH = 1000
+#: ``~/status``: latched, so a supervisor that subscribes late still gets the last one.
+STATUS_QOS = QoSProfile(
+    depth=1, reliability=ReliabilityPolicy.RELIABLE, durability=DurabilityPolicy.TRANSIENT_LOCAL
+)
 
 
 def recorder_qos(profile, depth: int = RECORDER_DEPTH):
@@ -255,6 +268,12 @@ class RerunBridge(Node):
         self.state_subscription = self.create_subscription(
             ControllerState, "controller_state", self.state_callback, recorder_qos(STATE_QOS)
         )
+        self._sink = sink
+        self._last_stage = ("", 0)  # name, stamp [ns] of the last log/stage entry
+        self._status_pub = self.create_publisher(DiagnosticStatus, "~/status", STATUS_QOS)
+        self._first_status = self.create_timer(
+            0.001, self._first_status_callback, clock=Clock(clock_type=ClockType.STEADY_TIME)
+        )
         where = ", ".join(f"{k} {v}" for k, v in self.sink_info.items()) or "nowhere"
         bound = f"; listening on {', '.join(listening)}" if listening else ""
         self.get_logger().info(
@@ -359,6 +378,30 @@ class RerunBridge(Node):
         self._count("controller_state")
         if entry is not None:  # logged after the entry is in the recording
             self.get_logger().info(f"stage at {stamp_ns * 1e-9:.3f} s: {entry}")
+            self._last_stage = (stage_name, stamp_ns)
+            self.publish_status()
+
+    def _first_status_callback(self) -> None:
+        self.destroy_timer(self._first_status)
+        self.publish_status()
+
+    def publish_status(self) -> None:
+        """``~/status``: the sinks, the last recorded stage and the message counts."""
+        values = {
+            "sink": self._sink,
+            **self.sink_info,
+            "last_stage": self._last_stage[0],
+            "last_stage_stamp_ns": self._last_stage[1],
+            **{f"logged_{topic}": count for topic, count in self.logged.items()},
+        }
+        self._status_pub.publish(
+            DiagnosticStatus(
+                level=DiagnosticStatus.OK,
+                name=self.get_fully_qualified_name(),
+                message=f"recording (sink {self._sink})",
+                values=[KeyValue(key=k, value=str(v)) for k, v in values.items()],
+            )
+        )
 
     # -- shutdown ------------------------------------------------------------------------
 

@@ -72,22 +72,27 @@ def test_a_killed_worker_still_gives_every_row_exactly_once():
 
     runs = fig3_runs(seeds=3, duration_s=20.0, p_gain=[20, 50, 100, 200])
     rows = []
+    lost: list[str] = []
     with dask_client(None, 2) as own:
-        pids = own.run(os.getpid)
-        victim = next(iter(pids.values()))
+        address, victim = next(iter(own.run(os.getpid).items()))
 
         def on_row(row):
-            if not rows:  # both workers are busy now: kill one mid-run
+            if not rows:  # both workers have tasks now: kill one with its tasks in hand
+                lost.extend(own.processing([address])[address])
                 os.kill(victim, signal.SIGKILL)
             rows.append(row)
 
         execute(runs, on_row, own, runs_per_task=2)
         after = set(own.run(os.getpid).values())
+    assert lost, "the killed worker had no task"
     assert victim not in after  # the nanny started a new worker process
     assert sorted(row["run_id"] for row in rows) == sorted(run.run_id for run in runs)
     assert {row["status"] for row in rows} == {"ok"}
-    # the rerun runs give the same results as in-process runs
-    expected = comparable(run_one(run) for run in runs[:4])
+    # the runs of the lost tasks, run again elsewhere, give what an in-process run gives
+    first_ids = {key.split("-")[2] for key in lost}
+    index = {run.run_id: i for i, run in enumerate(runs)}
+    rerun = [runs[index[rid] + k] for rid in first_ids for k in (0, 1)]
+    expected = comparable(run_one(run) for run in rerun)
     assert {k: v for k, v in comparable(rows).items() if k in expected} == expected
 
 
@@ -101,9 +106,17 @@ def test_the_cli_on_an_existing_scheduler_matches_the_in_process_loop(tmp_path, 
     assert comparable(a) == comparable(b)
     assert (tmp_path / "b" / "summary.csv").read_text().count("\n") == 3
     # the same command again runs nothing
+    capsys.readouterr()
     assert sweep.main([*args, "--workers", "0", "--out", str(tmp_path / "a")]) == 0
     assert "4 already in" in capsys.readouterr().err
     assert ResultStore(tmp_path / "a").read_table().num_rows == 4
+    # `sweep summary DIR` prints one line per cell
+    assert sweep.main(["summary", str(tmp_path / "b")]) == 0
+    table = capsys.readouterr().out.splitlines()
+    assert table[0].split()[:3] == ["case", "p_gain", "runs"]
+    assert [line.split()[1] for line in table[1:]] == ["20", "100"]
+    assert sweep.main(["summary", str(tmp_path / "empty")]) == 2
+    assert "holds no sweep results" in capsys.readouterr().err
 
 
 def test_plot_writes_a_png_heat_map_of_two_axes(tmp_path):
@@ -146,22 +159,8 @@ def test_plot_writes_a_png_heat_map_of_two_axes(tmp_path):
     )
 
 
-def test_ctrl_c_stops_cleanly_leaving_whole_rows_and_the_rerun_completes(tmp_path):
-    out = tmp_path / "out"
-    args = [
-        "--case",
-        "fig3",
-        "--duration",
-        "5",
-        "--seeds",
-        "50",
-        "--grid",
-        "p_gain=20,50",
-        "--workers",
-        "2",
-        "--out",
-        out,
-    ]
+def stop_midway_then_resume(out, args, send, total):
+    """Start ``sweep ARGS``, ``send(pid)`` once rows are on disk, check, rerun to the end."""
     child = subprocess.Popen(
         sweep_command(*args),
         env=sweep_env(),
@@ -175,23 +174,38 @@ def test_ctrl_c_stops_cleanly_leaving_whole_rows_and_the_rerun_completes(tmp_pat
         while not list((out / "runs").glob("part-*.parquet")) and child.poll() is None:
             assert time.monotonic() < deadline, "no rows written"
             time.sleep(0.05)
-        os.killpg(child.pid, signal.SIGINT)  # as a terminal's Ctrl-C: the whole group
+        send(child.pid)
         output, _ = child.communicate(timeout=60)
     finally:
         if child.poll() is None:
             child.kill()
     assert child.returncode == 130, output
-    assert "stopped by Ctrl-C" in output and "Traceback" not in output
+    assert "stopped (Ctrl-C/SIGTERM)" in output and "Traceback" not in output
     assert not [p for p in (out / "runs").iterdir() if not p.name.startswith("part-")]
     written = sum(pq.read_table(path).num_rows for path in (out / "runs").glob("part-*"))
-    assert 0 < written < 100
+    assert 0 < written < total
     rerun = subprocess.run(
         sweep_command(*args), env=sweep_env(), capture_output=True, text=True, timeout=600
     )
     assert rerun.returncode == 0, rerun.stderr
     assert f"{written} already in" in rerun.stderr
     ids = ResultStore(out).read_table().column("run_id").to_pylist()
-    assert len(ids) == len(set(ids)) == 100
+    assert len(ids) == len(set(ids)) == total
+
+
+def test_ctrl_c_stops_cleanly_leaving_whole_rows_and_the_rerun_completes(tmp_path):
+    out = tmp_path / "out"
+    args = ["--case", "fig3", "--duration", "5", "--seeds", "50", "--grid", "p_gain=20,50"]
+    args += ["--workers", "2", "--out", out]
+    # as a terminal's Ctrl-C: SIGINT to the whole process group, the workers too
+    stop_midway_then_resume(out, args, lambda pid: os.killpg(pid, signal.SIGINT), 100)
+
+
+def test_sigterm_stops_an_in_process_sweep_cleanly_too(tmp_path):
+    out = tmp_path / "out"
+    args = ["--case", "fig3", "--duration", "5", "--seeds", "30", "--grid", "p_gain=20,50"]
+    args += ["--workers", "0", "--out", out]
+    stop_midway_then_resume(out, args, lambda pid: os.kill(pid, signal.SIGTERM), 60)
 
 
 def test_a_random_row_is_one_orientation_drawn_from_its_seed():
