@@ -10,8 +10,8 @@ pytestmark = [pytest.mark.ros, pytest.mark.graph]
 
 rclpy = pytest.importorskip("rclpy")
 
-from support.node_commands import node_command  # noqa: E402
-from support.processes import Child, executable, running, wait_for_output  # noqa: E402
+from support.node_commands import node_command, wait_for_output  # noqa: E402
+from support.processes import Child, executable, running  # noqa: E402
 
 FIG6 = ["--position", "-0.010", "-0.015", "0.020", "--approach", "4", "7", "-4"]
 SIMULATOR = node_command("helix_sim", "simulator", "real_time_factor:=4.0", "lockstep:=true")

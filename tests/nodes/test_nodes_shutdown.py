@@ -16,7 +16,8 @@ rclpy = pytest.importorskip("rclpy")
 
 from bridge.rrd_contents import read_recording  # noqa: E402
 
-from support.processes import Child, executable, wait_for_output  # noqa: E402
+from support.node_commands import wait_for_output  # noqa: E402
+from support.processes import Child, executable  # noqa: E402
 
 PATTERNS = [
     (signal.SIGINT, 1),

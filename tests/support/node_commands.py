@@ -1,6 +1,9 @@
-"""Command lines of the installed node executables with their shipped parameter files."""
+"""Command lines of the installed node executables with their shipped parameter files, and
+waiting for a node process's output."""
 
 from __future__ import annotations
+
+import time
 
 from support.nodes_doc import CONTROLLER_YAML, SIM_YAML
 from support.processes import executable
@@ -14,3 +17,15 @@ def node_command(package: str, name: str, *parameters: str) -> list[str]:
     for parameter in parameters:
         command += ["-p", parameter]
     return command
+
+
+def wait_for_output(child, text: str, timeout_s: float) -> bool:
+    """Poll ``child``'s output until ``text`` appears, it exits, or the deadline passes."""
+    deadline = time.monotonic() + timeout_s
+    while time.monotonic() < deadline:
+        if text in child.output():
+            return True
+        if child.poll() is not None:
+            return text in child.output()
+        time.sleep(0.05)
+    return False
