@@ -63,15 +63,3 @@ def running(*commands, env, cwd=None):
     finally:
         for child in reversed(children):
             child.stop()
-
-
-def wait_for_output(child: Child, text: str, timeout_s: float) -> bool:
-    """Poll the child's output until ``text`` appears, it exits, or the deadline passes."""
-    deadline = time.monotonic() + timeout_s
-    while time.monotonic() < deadline:
-        if text in child.output():
-            return True
-        if child.poll() is not None:
-            return text in child.output()
-        time.sleep(0.05)
-    return False
