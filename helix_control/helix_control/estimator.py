@@ -40,14 +40,8 @@ import math
 from collections import deque
 from dataclasses import dataclass
 
-from helix_core.kinematics import (
-    PlantParams,
-    body_twist_floats,
-    quat_exp_floats,
-    quat_multiply_floats,
-    rigid_step_floats,
-)
-from helix_core.rotations import quat_to_axes
+from helix_core.kinematics import PlantParams, body_twist_floats, rigid_step_floats
+from helix_core.rotations import quat_exp_floats, quat_multiply_floats, quat_to_axes
 
 #: Weight of each new sample in the latency and pose-rate averages.
 _AVERAGE_WEIGHT = 0.1

@@ -39,6 +39,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from helix_core.parameters import ParamSpec, check_fields, field_spec
+from helix_core.rotations import quat_exp_floats, quat_multiply_floats
 
 _HALF_SQRT3 = math.sqrt(3.0) / 2.0
 #: Row ``i`` is the unit offset ``b_i / a`` of helix ``i`` in the body frame: helix 1 at +Z,
@@ -291,27 +292,6 @@ def rigid_step_floats(
     )
     norm = math.sqrt(qx * qx + qy * qy + qz * qz + qw * qw)
     return position, (qx / norm, qy / norm, qz / norm, qw / norm)
-
-
-def quat_multiply_floats(a: tuple, b: tuple) -> tuple[float, float, float, float]:
-    """Hamilton product ``a * b`` of ``[x, y, z, w]`` float tuples (apply ``b`` first)."""
-    ax, ay, az, aw = a
-    bx, by, bz, bw = b
-    return (
-        aw * bx + ax * bw + ay * bz - az * by,
-        aw * by - ax * bz + ay * bw + az * bx,
-        aw * bz + ax * by - ay * bx + az * bw,
-        aw * bw - ax * bx - ay * by - az * bz,
-    )
-
-
-def quat_exp_floats(rx: float, ry: float, rz: float) -> tuple[float, float, float, float]:
-    """The quaternion of the rotation vector ``(rx, ry, rz)`` [rad] (exponential map), with
-    the Taylor series of ``sin(half) / angle`` near zero so tiny rotations stay exact."""
-    angle = math.sqrt(rx * rx + ry * ry + rz * rz)
-    half = 0.5 * angle
-    scale = math.sin(half) / angle if angle > 1e-8 else 0.5 - angle * angle / 48.0
-    return rx * scale, ry * scale, rz * scale, math.cos(half)
 
 
 def body_twist_floats(

@@ -16,6 +16,8 @@ arithmetic.
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 from scipy.spatial.transform import Rotation
 
@@ -33,28 +35,36 @@ def quat_normalize(q_xyzw) -> np.ndarray:
     return q / norm
 
 
-def quat_multiply(a_xyzw, b_xyzw) -> np.ndarray:
-    """Hamilton product ``a * b`` (apply ``b`` first, then ``a``)."""
-    ax, ay, az, aw = a_xyzw
-    bx, by, bz, bw = b_xyzw
-    return np.array(
-        [
-            aw * bx + ax * bw + ay * bz - az * by,
-            aw * by - ax * bz + ay * bw + az * bx,
-            aw * bz + ax * by - ay * bx + az * bw,
-            aw * bw - ax * bx - ay * by - az * bz,
-        ]
+def quat_multiply_floats(a: tuple, b: tuple) -> tuple[float, float, float, float]:
+    """Hamilton product ``a * b`` of ``[x, y, z, w]`` float tuples (apply ``b`` first)."""
+    ax, ay, az, aw = a
+    bx, by, bz, bw = b
+    return (
+        aw * bx + ax * bw + ay * bz - az * by,
+        aw * by - ax * bz + ay * bw + az * bx,
+        aw * bz + ax * by - ay * bx + az * bw,
+        aw * bw - ax * bx - ay * by - az * bz,
     )
+
+
+def quat_exp_floats(rx: float, ry: float, rz: float) -> tuple[float, float, float, float]:
+    """The quaternion of the rotation vector ``(rx, ry, rz)`` [rad] (exponential map), with
+    the Taylor series of ``sin(half) / angle`` near zero so tiny rotations stay exact."""
+    angle = math.sqrt(rx * rx + ry * ry + rz * rz)
+    half = 0.5 * angle
+    scale = math.sin(half) / angle if angle > 1e-8 else 0.5 - angle * angle / 48.0
+    return rx * scale, ry * scale, rz * scale, math.cos(half)
+
+
+def quat_multiply(a_xyzw, b_xyzw) -> np.ndarray:
+    """Hamilton product ``a * b`` (apply ``b`` first, then ``a``), as an array."""
+    return np.array(quat_multiply_floats(tuple(map(float, a_xyzw)), tuple(map(float, b_xyzw))))
 
 
 def quat_from_rotvec(rotvec) -> np.ndarray:
     """Exponential map: the quaternion of a rotation by ``|rotvec|`` rad about ``rotvec``."""
-    v = np.asarray(rotvec, dtype=float)
-    angle = float(np.linalg.norm(v))
-    half = 0.5 * angle
-    # sin(half)/angle, with its Taylor series near zero so tiny rotations stay exact.
-    scale = np.sin(half) / angle if angle > 1e-8 else 0.5 - angle * angle / 48.0
-    return np.array([v[0] * scale, v[1] * scale, v[2] * scale, np.cos(half)])
+    rx, ry, rz = (float(v) for v in rotvec)
+    return np.array(quat_exp_floats(rx, ry, rz))
 
 
 def quat_to_axes(q_xyzw) -> tuple[tuple[float, float, float], ...]:
