@@ -250,3 +250,15 @@ def parameters_yaml(specs: Iterable[ParamSpec], title: str) -> str:
         lines.append(f"    # {spec.describe()}")
         lines.append(f"    {spec.name}: {value_text(spec.default)}")
     return "\n".join(lines) + "\n"
+
+
+def help_text(specs: Iterable[ParamSpec], title: str) -> str:
+    """The ``--help`` block of ``specs`` for a command's ``--param NAME=VALUE``: name, type,
+    default, then the description with unit and range."""
+    lines = [f"{title} (--param NAME=VALUE; vectors as X,Y,Z):"]
+    for spec in specs:
+        lines.append(
+            f"  {spec.name:<28} {spec.type_name:<8} default {value_text(spec.default):<22.22}"
+            f" {spec.describe()}"
+        )
+    return "\n".join(lines)

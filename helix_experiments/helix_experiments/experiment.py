@@ -24,6 +24,7 @@ import time
 
 from helix_control.mission import LAWS, MISSION_PARAMETERS, MODES
 from helix_core.cli import Parser, UsageError, parse_overrides
+from helix_core.parameters import help_text
 from helix_experiments.experiments import (
     CASE_NAMES,
     CASES,
@@ -39,16 +40,8 @@ def _epilog() -> str:
     lines = ["cases:"]
     lines += [f"  {case.name:<8} {case.description}" for case in CASES.values()]
     lines.append("  random   pure rotations between random orientations (--count, --seed)")
-    lines.append("")
-    lines.append("mission parameters (--param NAME=VALUE):")
-    for spec in MISSION_PARAMETERS:
-        unit = f" [{spec.unit}]" if spec.unit else ""
-        lines.append(f"  {spec.name:<28} default {spec.default!s:<22.22} {spec.description}{unit}")
-    lines.append("")
-    lines.append("plant parameters (--param NAME=VALUE; vectors as X,Y,Z):")
-    for spec in PARAMETERS:
-        unit = f" [{spec.unit}]" if spec.unit else ""
-        lines.append(f"  {spec.name:<28} default {spec.default!s:<22.22} {spec.description}{unit}")
+    lines += ["", help_text(MISSION_PARAMETERS, "mission parameters")]
+    lines += ["", help_text(PARAMETERS, "plant, disturbance and sensor parameters")]
     return "\n".join(lines)
 
 

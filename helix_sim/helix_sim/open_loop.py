@@ -27,6 +27,7 @@ import numpy as np
 
 from helix_core.cli import Parser, UsageError, parse_overrides
 from helix_core.kinematics import MODELS
+from helix_core.parameters import help_text
 from helix_core.rotations import matrix_from_x_axis, matrix_to_quat
 from helix_sim.params import PARAMETERS, config_from_overrides
 from helix_sim.plant import Plant
@@ -49,23 +50,12 @@ CSV_COLUMNS = (
 )
 
 
-def _parameter_table() -> str:
-    lines = ["plant parameters (--param NAME=VALUE; vectors as X,Y,Z):"]
-    for spec in PARAMETERS:
-        unit = f" [{spec.unit}]" if spec.unit else ""
-        lines.append(
-            f"  {spec.name:<27} {spec.type_name:<8} default {spec.default!s:<15}"
-            f" {spec.description}{unit}"
-        )
-    return "\n".join(lines)
-
-
 def _build_parser() -> argparse.ArgumentParser:
     parser = Parser(
         prog="open_loop",
         description="Apply helix rates to the simulated robot from an initial pose and print "
         "the final pose (or the trajectory) as JSON or CSV. Units: m, s, rad, Hz.",
-        epilog=_parameter_table(),
+        epilog=help_text(PARAMETERS, "plant, disturbance and sensor parameters"),
         formatter_class=argparse.RawDescriptionHelpFormatter,
     )
     schedule = parser.add_mutually_exclusive_group(required=True)

@@ -9,6 +9,7 @@ import numpy as np
 import pytest
 from numpy.testing import assert_allclose
 
+from helix_core.parameters import value_text
 from helix_core.rotations import matrix_from_x_axis, matrix_to_quat, quat_to_matrix
 from helix_sim.open_loop import CSV_COLUMNS, main
 from helix_sim.params import PARAMETERS, config_from_overrides
@@ -147,7 +148,9 @@ def test_help_lists_every_parameter_with_unit_and_default(capsys):
     text = capsys.readouterr().out
     for spec in PARAMETERS:
         line = next(line for line in text.splitlines() if line.split()[:1] == [spec.name])
-        assert f"default {spec.default}" in line and (f"[{spec.unit}]" in line or not spec.unit)
+        assert f"default {value_text(spec.default)}" in line
+        assert f"[{spec.unit}]" in line or not spec.unit
+        assert spec.range_text() in line
 
 
 @pytest.mark.parametrize(
