@@ -105,6 +105,23 @@ def euler_zyx_to_matrix(roll_rad: float, pitch_rad: float, yaw_rad: float) -> np
     return rz @ ry @ rx
 
 
+def quat_from_euler_zyx_floats(
+    roll_rad: float, pitch_rad: float, yaw_rad: float
+) -> tuple[float, float, float, float]:
+    """The unit quaternion ``[x, y, z, w]`` (w >= 0, as :func:`matrix_to_quat`) of ``Rz(yaw)
+    Ry(pitch) Rx(roll)``, in plain floats (the Euler-model plant converts every step)."""
+    cr, sr = math.cos(0.5 * roll_rad), math.sin(0.5 * roll_rad)
+    cp, sp = math.cos(0.5 * pitch_rad), math.sin(0.5 * pitch_rad)
+    cy, sy = math.cos(0.5 * yaw_rad), math.sin(0.5 * yaw_rad)
+    q = (
+        sr * cp * cy - cr * sp * sy,
+        cr * sp * cy + sr * cp * sy,
+        cr * cp * sy - sr * sp * cy,
+        cr * cp * cy + sr * sp * sy,
+    )
+    return q if q[3] >= 0.0 else (-q[0], -q[1], -q[2], -q[3])
+
+
 def matrix_from_x_axis(x_axis) -> np.ndarray:
     """A world-from-body rotation whose body +X is the (normalised) ``x_axis``.
 

@@ -30,9 +30,8 @@ import numpy as np
 
 from helix_core.kinematics import body_twist_floats, euler_step, rigid_step_floats
 from helix_core.rotations import (
-    euler_zyx_to_matrix,
     matrix_to_euler_zyx,
-    matrix_to_quat,
+    quat_from_euler_zyx_floats,
     quat_from_rotvec,
     quat_multiply,
     quat_normalize,
@@ -223,9 +222,7 @@ class Plant:
         self._orientation_t = orientation
         self._diffuse(dt_s)
         if plant.model == "euler":
-            self._orientation_t = tuple(
-                matrix_to_quat(euler_zyx_to_matrix(*self._euler_rpy)).tolist()
-            )
+            self._orientation_t = quat_from_euler_zyx_floats(*self._euler_rpy)
         self._advance_time(dt_s)
 
     def _advance_time(self, dt_s: float) -> None:

@@ -41,3 +41,16 @@ def test_matrix_to_euler_zyx_at_gimbal_lock_keeps_the_rotation(pitch):
     roll_out, pitch_out, yaw_out = matrix_to_euler_zyx(rotation)
     assert roll_out == 0.0 and pitch_out == pytest.approx(pitch)
     assert_allclose(euler_zyx_to_matrix(roll_out, pitch_out, yaw_out), rotation, atol=1e-12)
+
+
+@pytest.mark.parametrize(
+    "roll, pitch, yaw", [(0.3, -1.2, 2.9), (-2.5, 0.4, -3.0), (3.1, 1.5, 0.0), (0.0, 0.0, 0.0)]
+)
+def test_quat_from_euler_zyx_floats_is_the_matrix_quaternion(roll, pitch, yaw):
+    from helix_core.rotations import matrix_to_quat, quat_from_euler_zyx_floats
+
+    assert_allclose(
+        quat_from_euler_zyx_floats(roll, pitch, yaw),
+        matrix_to_quat(euler_zyx_to_matrix(roll, pitch, yaw)),
+        atol=1e-15,
+    )
