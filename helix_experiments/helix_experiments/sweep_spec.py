@@ -318,8 +318,8 @@ def _cells(spec: SweepSpec) -> list[tuple[tuple[str, object], ...]]:
 def expand(spec: SweepSpec) -> list[Run]:
     """Validate ``spec`` and list its runs (cells in grid order, seeds innermost).
 
-    Every grid value is checked on its own first (so the message names the entry), then every
-    cell as a whole, before anything runs.
+    Every grid value and every zip row is checked on its own first (so the message names the
+    entry), then every cell as a whole, before anything runs.
 
     Raises
     ------
@@ -336,14 +336,26 @@ def expand(spec: SweepSpec) -> list[Run]:
         resolved_content(base)
     except ValueError as error:
         raise SpecError(f"case/law/mode/params: {error}") from None
-    single = [("grid", name, v) for name, values in spec.grid for v in values] + [
-        ("zip", name, v) for group in spec.zipped for name, values in group for v in values
+    # A grid value on its own; a zip row as a whole (its values vary together, and may
+    # depend on each other: latency_jitter_s <= latency_s).
+    single = [
+        ("grid", f"'{name}' value {v!r}", ((name, v),))
+        for name, values in spec.grid
+        for v in values
+    ] + [
+        (
+            "zip",
+            "row " + ", ".join(f"{name}={values[i]!r}" for name, values in group),
+            tuple((name, values[i]) for name, values in group),
+        )
+        for group in spec.zipped
+        for i in range(len(group[0][1]))
     ]
-    for where, name, value in single:
+    for where, what, pairs in single:
         try:
-            resolved_content(dataclasses.replace(base, overrides=spec.params + ((name, value),)))
+            resolved_content(dataclasses.replace(base, overrides=spec.params + pairs))
         except ValueError as error:
-            raise SpecError(f"{where} '{name}' value {value!r}: {error}") from None
+            raise SpecError(f"{where} {what}: {error}") from None
     runs = []
     first_cell: dict[str, tuple] = {}
     for cell in _cells(spec):

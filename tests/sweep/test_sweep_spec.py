@@ -78,6 +78,10 @@ def test_a_parameter_at_its_default_is_the_same_run_as_not_setting_it():
         ({"grid": {"seed": [1, 2]}}, r"grid 'seed': give seeds with 'seeds'"),
         ({"params": {"p_gain": 20}}, r"grid 'p_gain': the parameter is set twice"),
         ({"zip": [{"latency_s": [0, 0.01], "p_gain": [1]}]}, r"zip\[0\]: the lists differ"),
+        (
+            {"zip": [{"latency_s": [0.02, 0.05], "latency_jitter_s": [0.004, 0.06]}]},
+            r"zip row latency_s=0.05, latency_jitter_s=0.06: latency_jitter_s \(0.06\) must not",
+        ),
         ({"seeds": 0}, r"seeds: a count must be positive"),
         ({"seeds": [1, 1]}, r"seeds: the list repeats a seed"),
         ({"duration_s": -1}, r"duration_s: expected a positive number"),
@@ -153,3 +157,11 @@ def test_the_cli_reports_bad_input_in_one_line_and_runs_nothing(tmp_path, capsys
     assert err.startswith("sweep: error: ") and message in err
     assert err.count("\n") == 1
     assert not (out / "runs").exists() or not any((out / "runs").iterdir())
+
+
+def test_a_zip_row_is_checked_as_a_whole():
+    """Zipped values that depend on each other (jitter <= latency) pass together, as the
+    robustness map pairs them, though a jitter alone would exceed the default latency 0."""
+    runs = runs_of(zip=[{"latency_s": [0.0, 0.02], "latency_jitter_s": [0.0, 0.004]}])
+    assert len(runs) == 4  # p_gain 20, 50 x the two zip rows, one seed
+    assert {dict(run.overrides)["latency_jitter_s"] for run in runs} == {0.0, 0.004}
