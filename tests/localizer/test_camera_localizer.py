@@ -58,7 +58,7 @@ OUTAGE_LEAD_S = 0.2
 HOLD_FOR_S = 1.0
 # What every mission behind the camera must end within, true errors: 10 um and 0.01 rad (0.57
 # deg). Issue 13 asks 0.1 deg; the shipped defaults miss it in a few runs (one here: 0.112 deg
-# at load 12; 16 of 768 robustness-map runs, docs/robustness_map.md): the report line prints
+# at load 12; 15 of 768 robustness-map runs, docs/robustness_map.md): the report line prints
 # each mission's figure.
 POSITION_TOLERANCE_M = 10e-6
 APPROACH_TOLERANCE_RAD = 0.01
