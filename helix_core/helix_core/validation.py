@@ -2,8 +2,6 @@
 
 from __future__ import annotations
 
-import math
-
 import numpy as np
 
 
@@ -18,19 +16,3 @@ def finite_vector(name: str, value, size: int = 3) -> np.ndarray:
         shown = value.tolist() if isinstance(value, np.ndarray) else value
         raise ValueError(f"{name} must be {size} finite numbers, shape ({size},); got {shown!r}")
     return vector
-
-
-def check_number(
-    name: str, value, *, minimum: float | None = None, strictly_positive: bool = False
-) -> float:
-    """``value`` as a finite float, or ``ValueError`` naming ``name`` (bools are not numbers)."""
-    if isinstance(value, bool) or not isinstance(value, (int, float)):
-        raise ValueError(f"{name} must be a number, got {value!r}")
-    value = float(value)
-    if not math.isfinite(value):
-        raise ValueError(f"{name} must be finite, got {value!r}")
-    if strictly_positive and value <= 0.0:
-        raise ValueError(f"{name} must be > 0, got {value!r}")
-    if minimum is not None and value < minimum:
-        raise ValueError(f"{name} must be >= {minimum}, got {value!r}")
-    return value
