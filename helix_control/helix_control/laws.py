@@ -22,6 +22,7 @@ import numpy as np
 
 from helix_control.fuzzy import FuzzySpec, GainSurface
 from helix_control.geometry import heading_error_from_errors_rad
+from helix_core.validation import positive_number
 
 
 def saturate_rates(rates_hz, omega_max_hz: float) -> np.ndarray:
@@ -103,17 +104,6 @@ class Law(Protocol):
         """Name of the law that produced the last output (``"p"``, ``"pi"``, ``"fuzzy_pi"``)."""
 
 
-def _check_positive(name: str, value: float) -> float:
-    if (
-        isinstance(value, bool)
-        or not isinstance(value, (int, float))
-        or not math.isfinite(value)
-        or value <= 0
-    ):
-        raise ValueError(f"{name} must be a finite number > 0, got {value!r}")
-    return float(value)
-
-
 def _as_errors(errors) -> tuple[float, float, float]:
     try:
         e = tuple(float(v) for v in errors)
@@ -138,8 +128,8 @@ class PLaw:
     name = "p"
 
     def __init__(self, gain_hz: float, omega_max_hz: float):
-        self.gain_hz = _check_positive("gain_hz", gain_hz)
-        self.omega_max_hz = _check_positive("omega_max_hz", omega_max_hz)
+        self.gain_hz = positive_number("gain_hz", gain_hz)
+        self.omega_max_hz = positive_number("omega_max_hz", omega_max_hz)
 
     def reset(self) -> None:
         pass
@@ -176,10 +166,10 @@ class PILaw:
     def __init__(
         self, kp_hz: float, ki_hz_per_s: float, omega_max_hz: float, antiwindup_time_s: float
     ):
-        self.kp_hz = _check_positive("kp_hz", kp_hz)
-        self.ki_hz_per_s = _check_positive("ki_hz_per_s", ki_hz_per_s)
-        self.omega_max_hz = _check_positive("omega_max_hz", omega_max_hz)
-        self.antiwindup_time_s = _check_positive("antiwindup_time_s", antiwindup_time_s)
+        self.kp_hz = positive_number("kp_hz", kp_hz)
+        self.ki_hz_per_s = positive_number("ki_hz_per_s", ki_hz_per_s)
+        self.omega_max_hz = positive_number("omega_max_hz", omega_max_hz)
+        self.antiwindup_time_s = positive_number("antiwindup_time_s", antiwindup_time_s)
         self._integral_hz = np.zeros(3)
 
     def reset(self) -> None:
@@ -238,13 +228,13 @@ class FuzzyPILaw:
         surface: GainSurface | None = None,
     ):
         self.spec = spec
-        self.kp_scale = _check_positive("kp_scale", kp_scale)
-        self.ki_scale = _check_positive("ki_scale", ki_scale)
-        self.omega_max_hz = _check_positive("omega_max_hz", omega_max_hz)
-        self.derivative_filter_time_s = _check_positive(
+        self.kp_scale = positive_number("kp_scale", kp_scale)
+        self.ki_scale = positive_number("ki_scale", ki_scale)
+        self.omega_max_hz = positive_number("omega_max_hz", omega_max_hz)
+        self.derivative_filter_time_s = positive_number(
             "derivative_filter_time_s", derivative_filter_time_s
         )
-        self.antiwindup_time_s = _check_positive("antiwindup_time_s", antiwindup_time_s)
+        self.antiwindup_time_s = positive_number("antiwindup_time_s", antiwindup_time_s)
         self.surface = GainSurface(spec) if surface is None else surface
         self.reset()
 
@@ -328,7 +318,7 @@ class SwitchedLaw:
     ):
         self.coarse = coarse
         self.fine = fine
-        self.switch_angle_rad = _check_positive("switch_angle_rad", switch_angle_rad)
+        self.switch_angle_rad = positive_number("switch_angle_rad", switch_angle_rad)
         if (
             isinstance(hysteresis_rad, bool)
             or not math.isfinite(hysteresis_rad)

@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 
 
@@ -16,3 +18,16 @@ def finite_vector(name: str, value, size: int = 3) -> np.ndarray:
         shown = value.tolist() if isinstance(value, np.ndarray) else value
         raise ValueError(f"{name} must be {size} finite numbers, shape ({size},); got {shown!r}")
     return vector
+
+
+def positive_number(name: str, value) -> float:
+    """``value`` as a finite float > 0, or ``ValueError`` naming ``name`` (bools are not
+    numbers)."""
+    if (
+        isinstance(value, bool)
+        or not isinstance(value, (int, float))
+        or not math.isfinite(value)
+        or value <= 0
+    ):
+        raise ValueError(f"{name} must be a finite number > 0, got {value!r}")
+    return float(value)

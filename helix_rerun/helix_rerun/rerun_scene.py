@@ -48,6 +48,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from helix_core.kinematics import HELIX_OFFSETS_BODY
+from helix_core.validation import positive_number
 
 TIMELINE = "ros_time"
 TIME_KINDS = ("duration", "timestamp")
@@ -135,14 +136,7 @@ class SceneConfig:
             "helix_turns",
             "approach_arrow_m",
         ):
-            value = getattr(self, name)
-            if (
-                isinstance(value, bool)
-                or not isinstance(value, (int, float))
-                or not math.isfinite(value)
-                or value <= 0
-            ):
-                raise ValueError(f"{name} must be a finite number > 0, got {value!r}")
+            positive_number(name, getattr(self, name))
         if (
             isinstance(self.trail_max_points, bool)
             or not isinstance(self.trail_max_points, int)
