@@ -17,7 +17,8 @@ Topics (relative; the node runs in ``/helix`` unless remapped with ``-r __ns:=/o
 - service ``cancel`` (std_srvs/srv/Trigger): drop the goal, zero rates, IDLE;
 - action ``reach_pose`` (helix_msgs/action/ReachPose): a goal with an id, accepted or
   rejected after the same checks as the ``goal`` topic, feedback while it flies (stage,
-  distance, heading error, latency; every stage change and at most every 0.1 s of wall time),
+  distance, heading error, latency; every stage change and at most every 0.1 s of wall time;
+  a running stage only once a pose drives the goal, FAULT while poses are stale),
   the result at HOLD (succeeded), on cancel (canceled, IDLE) or when a newer goal from the
   action or a topic preempts it (aborted, the reason says by which goal). Every goal has an
   id (a topic goal gets a new UUID); ``controller_state.goal_id`` names the one pursued.
@@ -255,7 +256,7 @@ class ControllerNode(Node):
         self._wall_watchdog_core = PoseWatchdog(values["wall_pose_timeout_s"])
 
         self._last_pose: tuple[tuple, tuple] | None = None  # position [m], quaternion xyzw
-        self._stale = False
+        self._stale_reason = ""  # why poses are stale (FAULT until one comes), "" = live
         self._published_stage: Stage | None = None
         self._loggers: dict = {}
         self._goal_id = ""  # id of the goal pursued ("" without one)
@@ -370,8 +371,8 @@ class ControllerNode(Node):
         except ValueError as error:
             self._fault("pose", f"{_BAD_POSE}{error}")
             return
-        if self._stale:
-            self._stale = False
+        if self._stale_reason:
+            self._stale_reason = ""
             self.get_logger().info("poses are back: leaving FAULT")
         self._last_pose = (position, orientation)
         self._clock_watchdog.feed()
@@ -559,23 +560,26 @@ class ControllerNode(Node):
             f"{np.round(position * 1e3, 6).tolist()} mm, "
             f"approach {np.round(goal.approach, 6).tolist()}"
         )
-        distance, heading = 0.0, 0.0
-        if self._last_pose is not None:
-            delta = position - np.array(self._last_pose[0])
-            distance = float(np.linalg.norm(delta))
-            if distance > 0.0:
-                heading = heading_error_rad(quat_to_matrix(self._last_pose[1]), delta)
-        # Zero rates until the next pose drives the new mission; the state says it started.
-        output = MissionOutput(
-            rates_hz=np.zeros(3),
-            stage=self._mission.stage,
-            law="none",
-            mode=self._mission.params.mode,
-            heading_error_rad=heading,
-            distance_m=distance,
-        )
+        if self._stale_reason:  # the goal is kept; FAULT until poses come back
+            output = self._mission.fault(self._stale_reason)
+        else:  # zero rates until the next pose drives the new mission (from ALIGN)
+            distance, heading = 0.0, 0.0
+            if self._last_pose is not None:
+                delta = position - np.array(self._last_pose[0])
+                distance = float(np.linalg.norm(delta))
+                if distance > 0.0:
+                    heading = heading_error_rad(quat_to_matrix(self._last_pose[1]), delta)
+            output = MissionOutput(
+                rates_hz=np.zeros(3),
+                stage=self._mission.stage,
+                law="none",
+                mode=self._mission.params.mode,
+                heading_error_rad=heading,
+                distance_m=distance,
+            )
         self._publish(output, self._stamp_now())
-        if record is not None:
+        # A running stage in the feedback means a pose drives the goal: none before the first.
+        if record is not None and (self._stale_reason or self._last_pose is not None):
             self._send_feedback(record, output, 0.0)
 
     def _cancel_mission(self) -> None:
@@ -652,8 +656,7 @@ class ControllerNode(Node):
             self._send_feedback(self._active, output, 0.0)
 
     def _go_stale(self, reason: str) -> None:
-        if not self._stale:
-            self._stale = True
+        if not self._stale_reason:
             # A new stream will come (maybe with a restarted clock): restart the core so the
             # next pose is taken whatever its stamp; the goal is kept.
             goal = self._mission.goal
@@ -661,6 +664,7 @@ class ControllerNode(Node):
             if goal is not None:
                 self._mission.set_goal(goal)
             self._gate.restart()
+        self._stale_reason = reason
         self._fault("stale", reason)
 
     def _publish(self, output: MissionOutput, stamp) -> None:

@@ -22,9 +22,10 @@ the stage, distance and heading error a few times per second, and exits
 A restarted controller: the new one does not know the goal (its ``controller_state`` names
 another goal id, or the action server went away and came back, and asking it for the result
 answers "unknown goal"); the command then sends the same goal again, under a new id, and
-follows that one. FAULTs before the goal has started (a stale pose while the simulator comes
-up) are ignored. ``--use-sim-time`` stamps the goal in sim time (``/clock``); timeouts stay in
-wall time.
+follows that one. FAULTs before the goal has started, i.e. before the controller's feedback
+names a running stage (it does so once a pose drives the goal), are ignored: a stale pose while
+the simulator comes up or while a restarted controller discovers it. ``--use-sim-time``
+stamps the goal in sim time (``/clock``); timeouts stay in wall time.
 """
 
 from __future__ import annotations
