@@ -6,7 +6,9 @@
 
 1. Starts the graph of :mod:`helix_bringup.graph` with the bridge (``simulator``,
    ``controller``, ``rerun_bridge`` in ``/helix``) through the supervisor, in a private DDS
-   domain with localhost-only discovery, on simulated time.
+   domain with localhost-only discovery, on simulated time, in lockstep (the simulator holds
+   sim time until the controller answers each pose: a loaded machine changes the wall time,
+   not the mission; ``--no-lockstep`` flies on the wall clock).
 2. Waits on the ROS graph: every node's subscriptions and publishers (read from the graph),
    a pose, the clock, and the bridge's ``~/status`` (its sinks are attached).
 3. Sends the goal (latched ``helix_msgs/Goal``; default Fig. 6: [-10, -15, 20] mm, approach
@@ -24,6 +26,7 @@ closed first; no summary).
 
 from __future__ import annotations
 
+import argparse
 import json
 import math
 import os
@@ -115,9 +118,11 @@ def build_parser() -> Parser:
     )
     add(
         "--lockstep",
-        action="store_true",
-        help="simulator waits for the rates answering each pose (no transport delay in sim "
-        "time; lets a high --real-time-factor match headless)",
+        action=argparse.BooleanOptionalAction,
+        default=True,
+        help="simulator waits for the rates answering each pose (default; no transport delay "
+        "in sim time, so a loaded machine or a high --real-time-factor still matches "
+        "headless); --no-lockstep flies on the wall clock, late answers act late",
     )
     add(
         "--serve",

@@ -5,11 +5,13 @@ Tolerances (stated here, explained in docs/rerun.md):
 
 - headless: final errors within the mission's tolerances (5 um, 0.05 deg);
 - graph: final errors within the band the mission itself holds HOLD in (reacquire_factor 2 x
-  those tolerances): the rates reach the simulator one transport delay after the pose they
-  answer, so the last swim command moves the robot a little after the controller switched to
-  ORIENT, and the last ORIENT command turns it a little after HOLD;
-- total time, time per stage and effort within 10 % of the headless run (the same delay, and
-  a goal that lands between two poses).
+  those tolerances): in lockstep (the main job's default) an answer that is not the pose's own
+  (the zero rates sent when the goal is taken) shifts the loop by one pose period, so the goal
+  landing between two poses moves the final errors (seen: 0.1 to 4.5 um);
+- total time, time per stage and effort within 10 % of the headless run (the same goal timing).
+
+Lockstep is what makes this hold on a loaded machine: beside two CPU hogs the main job took
+11.15 s to HOLD, with ``--no-lockstep`` 20.06 s (late answers act late, the swim overshoots).
 """
 
 from __future__ import annotations
@@ -78,6 +80,7 @@ def test_main_job_flies_fig6_like_the_headless_experiment(ros_env, tmp_path):
     for pid in summary["process_ids"].values():
         assert gone(pid), f"process {pid} is still running"
     assert summary["exit_codes"] == {"simulator": 0, "controller": 0, "rerun_bridge": 0}
+    assert summary["lockstep"] is True  # the default: load changes wall time, not the mission
 
     headless = json.loads(
         subprocess.run(
