@@ -130,44 +130,46 @@ class _AxisFilter:
 
 class _EfficiencyFilter:
     """Kalman filter of the three helix efficiencies (actual / nominal thrust of each helix,
-    the plant's ``thrust_efficiency``), random-walk model, scalar measurement updates."""
+    the plant's ``thrust_efficiency``), random-walk model, scalar measurement updates.
+
+    The covariance is symmetric: its six distinct entries are kept as floats."""
 
     __slots__ = ("covariance", "process")
 
     def __init__(self, std: float, process: float):
         variance = std * std
-        self.covariance = [[variance, 0.0, 0.0], [0.0, variance, 0.0], [0.0, 0.0, variance]]
+        # (P00, P01, P02, P11, P12, P22)
+        self.covariance = (variance, 0.0, 0.0, variance, 0.0, variance)
         self.process = process * process
 
-    def predict(self, dt_s: float) -> None:
-        for k in range(3):
-            self.covariance[k][k] += self.process * dt_s
-
-    def update(self, regressor: tuple, innovation: float, noise_variance: float) -> tuple:
-        """One scalar measurement ``innovation = regressor . d_efficiency + noise``; returns
-        the efficiency change."""
-        p = self.covariance
-        h0, h1, h2 = regressor
-        ph = (
-            p[0][0] * h0 + p[0][1] * h1 + p[0][2] * h2,
-            p[1][0] * h0 + p[1][1] * h1 + p[1][2] * h2,
-            p[2][0] * h0 + p[2][1] * h1 + p[2][2] * h2,
-        )
-        s = h0 * ph[0] + h1 * ph[1] + h2 * ph[2] + noise_variance
-        if s <= 0.0:
-            return (0.0, 0.0, 0.0)
-        k0, k1, k2 = ph[0] / s, ph[1] / s, ph[2] / s
-        for row, k in enumerate((k0, k1, k2)):
-            line = p[row]
-            line[0] -= k * ph[0]
-            line[1] -= k * ph[1]
-            line[2] -= k * ph[2]
-        return (k0 * innovation, k1 * innovation, k2 * innovation)
+    def correct(self, dt_s: float, rows: tuple) -> tuple[float, float, float]:
+        """Predict over ``dt_s`` [s], then take the scalar measurements ``rows`` one after
+        the other, each ``(regressor, innovation, noise_variance)`` meaning ``innovation =
+        regressor . d_efficiency + noise``; returns the efficiency change ``d_efficiency``."""
+        q = self.process * dt_s
+        p00, p01, p02, p11, p12, p22 = self.covariance
+        p00, p11, p22 = p00 + q, p11 + q, p22 + q
+        d0 = d1 = d2 = 0.0
+        for (h0, h1, h2), innovation, noise_variance in rows:
+            a0 = p00 * h0 + p01 * h1 + p02 * h2
+            a1 = p01 * h0 + p11 * h1 + p12 * h2
+            a2 = p02 * h0 + p12 * h1 + p22 * h2
+            s = h0 * a0 + h1 * a1 + h2 * a2 + noise_variance
+            if s <= 0.0:
+                continue
+            k0, k1, k2 = a0 / s, a1 / s, a2 / s
+            residual = innovation - (h0 * d0 + h1 * d1 + h2 * d2)
+            d0, d1, d2 = d0 + k0 * residual, d1 + k1 * residual, d2 + k2 * residual
+            p00, p01, p02 = p00 - k0 * a0, p01 - k0 * a1, p02 - k0 * a2
+            p11, p12, p22 = p11 - k1 * a1, p12 - k1 * a2, p22 - k2 * a2
+        self.covariance = (p00, p01, p02, p11, p12, p22)
+        return d0, d1, d2
 
     @property
     def std(self) -> float:
         """The largest efficiency std [-]."""
-        return math.sqrt(max(self.covariance[k][k] for k in range(3)))
+        p = self.covariance
+        return math.sqrt(max(p[0], p[3], p[5]))
 
 
 def _rotation_residual(q_from: tuple, q_to: tuple) -> tuple[float, float, float]:
@@ -440,22 +442,20 @@ class PoseEstimator:
             ((2.0 * plant.c3 * u1, -plant.c3 * u2, -plant.c3 * u3), ry, s_angle),
             ((0.0, yaw * u2, -yaw * u3), rz, s_angle),
         )
-        efficiency = self._efficiency_filter
-        efficiency.predict(dt)
-        d1 = d2 = d3 = 0.0
-        for h, innovation, variance in rows:
-            g1, g2, g3 = efficiency.update(
-                h, innovation - (h[0] * d1 + h[1] * d2 + h[2] * d3), variance
-            )
-            d1, d2, d3 = d1 + g1, d2 + g2, d3 + g3
+        d1, d2, d3 = self._efficiency_filter.correct(dt, rows)
         e1, e2_, e3 = self._efficiency
         self._efficiency = (e1 + d1, e2_ + d2, e3 + d3)
         # The motion the new efficiencies explain goes into the pose in full.
-        explained = [h[0] * d1 + h[1] * d2 + h[2] * d3 for h, _, _ in rows]
-        position = tuple(p + explained[0] * a for p, a in zip(position, x_axis))
-        ex, ey, ez = (e - explained[0] * a for e, a in zip((ex, ey, ez), x_axis))
-        orientation = quat_multiply_floats(orientation, quat_exp_floats(*explained[1:]))
-        rx, ry, rz = rx - explained[1], ry - explained[2], rz - explained[3]
+        moved, turned_x, turned_y, turned_z = [
+            h[0] * d1 + h[1] * d2 + h[2] * d3 for h, _, _ in rows
+        ]
+        xa, ya, za = x_axis
+        position = (position[0] + moved * xa, position[1] + moved * ya, position[2] + moved * za)
+        ex, ey, ez = ex - moved * xa, ey - moved * ya, ez - moved * za
+        orientation = quat_multiply_floats(
+            orientation, quat_exp_floats(turned_x, turned_y, turned_z)
+        )
+        rx, ry, rz = rx - turned_x, ry - turned_y, rz - turned_z
         k_p, k_v = self._position_filter.update()
         k_a, k_w = self._angle_filter.update()
         self._position = (position[0] + k_p * ex, position[1] + k_p * ey, position[2] + k_p * ez)
