@@ -106,9 +106,9 @@ def test_a_flying_goal_gives_feedback_with_distance_heading_and_latency(arig):
 
 
 def test_no_running_feedback_before_a_pose_drives_the_goal(arig):
-    """A controller without a pose yet (just started, or its poses stale) accepts the goal
-    but says nothing running about it until a pose comes: a client (the ``goal`` command)
-    takes a running stage as "started" and a FAULT after it as the mission's end."""
+    """A controller without a pose yet (just started) accepts the goal but says nothing
+    running about it until a pose comes: a client (the ``goal`` command) takes a running
+    stage as "started" and a FAULT after it as the mission's end."""
     handle = arig.send(_request())  # no pose so far
     assert handle.accepted
     assert arig.rig.spin_until(lambda: arig.states_with_goal(_id(handle)))
@@ -129,6 +129,7 @@ def test_a_goal_taken_while_poses_are_stale_stays_fault_until_a_pose_comes(ros_c
         state = arig.states_with_goal(_id(handle))[0]
         assert state.stage == Stage.FAULT and state.fault_reason.startswith("stale pose")
         assert np.all(rates_from_msg(rig.rates[-1]) == 0.0)
+        assert rig.spin_until(lambda: arig.feedback)
         assert all(f.feedback.stage == Stage.FAULT for f in arig.feedback)
         assert rig.pose(stamp_s=0.5).stage == Stage.ALIGN  # a new stream drives the goal
         assert rig.spin_until(lambda: arig.feedback[-1].feedback.stage == Stage.ALIGN)
