@@ -8,7 +8,7 @@ import time
 from collections.abc import Callable
 
 import rclpy
-from rclpy.executors import ExternalShutdownException
+from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
 from rclpy.node import Node
 
 #: Set for every helix node process unless already set. Fast DDS (the default middleware)
@@ -73,6 +73,31 @@ class StopSignals:
         self.count += 1
 
 
+#: Longest wait of one executor turn [s]: a stop signal ends the spin within this even if
+#: rclpy's wake-up of the executor is lost.
+_SPIN_TURN_S = 0.1
+
+
+def _spin_until_stopped(node: Node, stop: StopSignals) -> None:
+    """Spin ``node`` on an executor of its own, in turns of at most :data:`_SPIN_TURN_S`
+    that end once a signal has come or the context is shut down.
+
+    Not ``rclpy.spin``: it takes rclpy's global executor, which a signal's context shutdown
+    (from rclpy's signal thread) resets to ``None`` and shuts down; a signal landing while
+    ``spin`` set it up gave an ``AttributeError`` traceback (2 of 80 trials of SIGINT right
+    after ``camera_standin`` came up) or left the node waiting 30 s after SIGINT (once in
+    the full suite). Checking our own count between turns does not depend on rclpy waking
+    the executor either."""
+    executor = SingleThreadedExecutor(context=node.context)
+    executor.add_node(node)
+    try:
+        while not stop.count and node.context.ok():
+            executor.spin_once(timeout_sec=_SPIN_TURN_S)
+    finally:
+        executor.remove_node(node)
+        executor.shutdown()
+
+
 def run_node(make_node: Callable[[], Node], name: str, args=None) -> int:
     """``rclpy.init``, build the node, spin it until Ctrl-C or shutdown, destroy it, shut down.
 
@@ -110,8 +135,7 @@ def run_node(make_node: Callable[[], Node], name: str, args=None) -> int:
         stop.ignore()
         return 0
     try:
-        if not stop.count:
-            rclpy.spin(node)
+        _spin_until_stopped(node, stop)
     except (KeyboardInterrupt, ExternalShutdownException):
         pass
     except RuntimeError:
