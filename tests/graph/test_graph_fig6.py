@@ -83,6 +83,9 @@ def fly_fig6(ros_context, ros_env, log_dir):
         done = spin_until(executor, lambda: not goal.alive(), 150.0)
         wall_s = time.monotonic() - started
         assert done, f"goal command still running:\n{logs()}"
+        # The command saw HOLD; a loaded probe may not have read that state yet: wait for it
+        # (a bound; check_fig6 fails if it never comes).
+        spin_until(executor, lambda: any(s.stage == Stage.HOLD for s in states), 30.0)
         output, text = goal.output(), logs()
     return goal.returncode, output, text, list(poses), list(states), wall_s
 
