@@ -84,10 +84,10 @@ def _spin_until_stopped(node: Node, stop: StopSignals) -> None:
 
     Not ``rclpy.spin``: it takes rclpy's global executor, which a signal's context shutdown
     (from rclpy's signal thread) resets to ``None`` and shuts down; a signal landing while
-    ``spin`` set it up gave an ``AttributeError`` traceback (2 of 80 trials of SIGINT right
-    after ``camera_standin`` came up) or left the node waiting 30 s after SIGINT (once in
-    the full suite). Checking our own count between turns does not depend on rclpy waking
-    the executor either."""
+    ``spin`` set it up gave an ``AttributeError`` traceback (1 of 80 trials of SIGINT right
+    after ``camera_standin`` came up; 0 of 80 with this function), and the full suite once saw
+    that node still running 30 s after one SIGINT. Checking our own count between turns does
+    not depend on rclpy waking the executor either."""
     executor = SingleThreadedExecutor(context=node.context)
     executor.add_node(node)
     try:
