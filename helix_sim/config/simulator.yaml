@@ -15,7 +15,7 @@
     rates_timeout_s: 0.5
     # publish sim time on /clock
     publish_clock: true
-    # after each pose, hold sim time until flagella_rates answers (no transport delay in sim time; real_time_factor becomes an upper bound)
+    # after each pose, hold sim time until the controller answers it (controller_state stamped with that pose, else any flagella_rates): no transport delay in sim time; real_time_factor becomes an upper bound
     lockstep: false
     # lockstep: wall time to wait for the answer before going on without it [s]; (0, 10]
     lockstep_timeout_s: 0.1

@@ -7,7 +7,8 @@ bounded backlog, the pose schedule, and lockstep.
 - :class:`PoseSchedule`: a pose every ``period_s`` of sim time; a schedule that falls behind
   skips to the next period instead of publishing a burst.
 - :class:`Lockstep`: after a pose, sim time holds until the rates answer it or
-  ``timeout_s`` of wall time passes.
+  ``timeout_s`` of wall time passes. Rates that name the pose they answer (its stamp) release
+  only that pose's hold, so a late answer to an older pose is not taken for the new one's.
 
 Times in seconds: ``wall_s`` a steady (monotonic) clock, ``sim_s`` sim time.
 """
@@ -81,20 +82,28 @@ class Lockstep:
     def __init__(self, timeout_s: float):
         self.timeout_s = _positive("lockstep_timeout_s", timeout_s)
         self._since_wall_s: float | None = None
+        self._pose_stamp: object = None
 
     @property
     def awaiting(self) -> bool:
         return self._since_wall_s is not None
 
-    def wait(self, wall_s: float) -> None:
-        """A pose left at ``wall_s``: hold sim time until :meth:`answer`."""
+    def wait(self, wall_s: float, pose_stamp: object = None) -> None:
+        """The pose stamped ``pose_stamp`` (any comparable value, e.g. ``(sec, nanosec)``)
+        left at ``wall_s``: hold sim time until :meth:`answer`."""
         self._since_wall_s = wall_s
+        self._pose_stamp = pose_stamp
 
-    def answer(self) -> bool:
-        """Rates came; True if they released a hold (step on at once)."""
-        released = self._since_wall_s is not None
+    def answer(self, answered_stamp: object = None) -> bool:
+        """Rates came; True if they released the hold (step on at once). Rates that say which
+        pose they answer (``answered_stamp``) release only the hold of that pose; rates that
+        do not (None) release any."""
+        if self._since_wall_s is None:
+            return False
+        if answered_stamp is not None and answered_stamp != self._pose_stamp:
+            return False
         self._since_wall_s = None
-        return released
+        return True
 
     def blocked(self, wall_s: float) -> tuple[bool, float | None]:
         """``(holding, timed_out_after_s)``: whether sim time must still hold at ``wall_s``;

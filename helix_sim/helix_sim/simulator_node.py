@@ -19,10 +19,18 @@ Timing: a steady-clock (wall) timer at ``tick_rate_hz`` catches the plant up to
 ``real_time_factor`` x elapsed wall time, in steps of ``1 / integration_rate_hz`` of sim time;
 if it falls more than 0.1 s of wall time behind it drops the backlog (and says so), so the
 real-time factor is an upper bound on a loaded machine. With ``lockstep`` the node holds sim
-time after each pose until a ``flagella_rates`` message answers it (or ``lockstep_timeout_s``
-of wall time passes), so the controller's compute and transport time costs no sim time: the
-loop then behaves like the headless experiment however fast or loaded the machine is. Without
-it, a controller latency of L wall seconds is a delay of ``real_time_factor`` x L in sim time.
+time after each pose until the controller answers it (or ``lockstep_timeout_s`` of wall time
+passes), so the controller's compute and transport time costs no sim time: the loop then
+behaves like the headless experiment however fast or loaded the machine is. Without it, a
+controller latency of L wall seconds is a delay of ``real_time_factor`` x L in sim time.
+
+The answer to a pose: while a ``controller_state`` publisher is matched, the
+``controller_state`` (helix_msgs/ControllerState) stamped with that pose's stamp; in lockstep
+the rates then come from ``controller_state.rates_hz`` (the values the controller publishes
+on ``flagella_rates``), all from one topic in the order sent, and ``flagella_rates`` is not
+read. A late answer (to an older pose, after the timeout) acts when it comes but releases no
+hold, so it cannot shift the loop by a period. Without a ``controller_state`` publisher (a
+controller of your own), any ``flagella_rates`` message answers the last pose.
 
 Parameters: every plant, disturbance and sensor parameter of :mod:`helix_sim.params` (same
 names; 3-vectors are double arrays) plus :data:`NODE_PARAMETERS`. All can be set at run time
@@ -46,11 +54,18 @@ from rosgraph_msgs.msg import Clock as ClockMsg
 from std_msgs.msg import Float64MultiArray
 
 from helix_core.parameters import ParamSpec, by_name
+from helix_msgs.msg import ControllerState
 from helix_msgs.srv import ResetPose
-from helix_ros.messages import pose_from_msg, pose_to_msg, rates_from_msg, s_to_stamp
+from helix_ros.messages import (
+    finite_values,
+    pose_from_msg,
+    pose_to_msg,
+    rates_from_msg,
+    s_to_stamp,
+)
 from helix_ros.node_main import run_node
 from helix_ros.parameters import checked_changes, declare
-from helix_ros.qos import CLOCK_QOS, POSE_QOS, RATES_QOS
+from helix_ros.qos import CLOCK_QOS, POSE_QOS, RATES_QOS, STATE_QOS
 from helix_sim.pacing import TIME_EPS_S, Lockstep, Pacing, PoseSchedule
 from helix_sim.params import PARAMETERS, SimConfig, config_from_overrides
 from helix_sim.plant import Plant
@@ -99,8 +114,9 @@ NODE_PARAMETERS: tuple[ParamSpec, ...] = (
         "lockstep",
         "bool",
         False,
-        "after each pose, hold sim time until flagella_rates answers (no transport "
-        "delay in sim time; real_time_factor becomes an upper bound)",
+        "after each pose, hold sim time until the controller answers it (controller_state "
+        "stamped with that pose, else any flagella_rates): no transport delay in sim time; "
+        "real_time_factor becomes an upper bound",
     ),
     ParamSpec(
         "lockstep_timeout_s",
@@ -204,6 +220,7 @@ class SimulatorNode(Node):
         self._schedule = PoseSchedule(1.0 / values["pose_rate_hz"])
         self._lockstep = Lockstep(values["lockstep_timeout_s"])
         self._last_pose_stamp_s = -math.inf
+        self._last_pose_stamp: tuple[int, int] | None = None  # (sec, nanosec) as published
         self._last_clock_s = -math.inf
         self._last_clock_wall_s = -math.inf
         self._rates_hz = np.zeros(3)
@@ -216,6 +233,8 @@ class SimulatorNode(Node):
         self._rates_sub = self.create_subscription(
             Float64MultiArray, "flagella_rates", self.rates_callback, RATES_QOS
         )
+        self._state_sub = None  # controller_state, the stamped answers: only in lockstep
+        self._subscribe_answers()
         self._reset_srv = self.create_service(ResetPose, "reset", self.reset_callback)
         self._steady_clock = Clock(clock_type=ClockType.STEADY_TIME)
         self._timer = None
@@ -249,6 +268,7 @@ class SimulatorNode(Node):
             self._config = config
             self._restart_plant(self._plant.position_m, self._plant.orientation_xyzw)
         self._lockstep.timeout_s = self._values["lockstep_timeout_s"]
+        self._subscribe_answers()
         if any(
             old[name] != values[name]
             for name in ("real_time_factor", "tick_rate_hz", "pose_rate_hz")
@@ -289,24 +309,57 @@ class SimulatorNode(Node):
         self._time_offset_s, self._plant = self.sim_time_s, plant
         self._pacing.anchor()
 
+    def _subscribe_answers(self) -> None:
+        """Subscribe ``controller_state`` (the stamped answers) while in lockstep only."""
+        if self._values["lockstep"] and self._state_sub is None:
+            self._state_sub = self.create_subscription(
+                ControllerState, "controller_state", self.state_callback, STATE_QOS
+            )
+        elif not self._values["lockstep"] and self._state_sub is not None:
+            self.destroy_subscription(self._state_sub)
+            self._state_sub = None
+
+    def _stamped_answers(self) -> bool:
+        """True when the rates come stamped on ``controller_state`` (lockstep, a publisher)."""
+        return self._state_sub is not None and self._state_sub.get_publisher_count() > 0
+
     # -- callbacks -------------------------------------------------------------------------
 
     def rates_callback(self, msg: Float64MultiArray) -> None:
+        if self._stamped_answers():
+            return  # the same rates come stamped, in order, on controller_state
         try:
             rates = rates_from_msg(msg)
         except ValueError as error:
-            self._rates_hz = np.zeros(3)
-            self.get_logger().warn(
-                f"bad flagella_rates ({error}): helices stopped",
-                throttle_duration_sec=_LOG_PERIOD_S,
-            )
+            self._refuse_rates("flagella_rates", error)
             return
+        self._take_rates(rates, "flagella_rates", None)
+
+    def state_callback(self, msg: ControllerState) -> None:
+        """Lockstep: the controller's answer to the pose stamped ``msg.header.stamp``."""
+        try:
+            rates = finite_values("rates_hz", msg.rates_hz)
+        except ValueError as error:
+            self._refuse_rates("controller_state", error)
+            return
+        stamp = msg.header.stamp
+        self._take_rates(rates, "controller_state", (stamp.sec, stamp.nanosec))
+
+    def _refuse_rates(self, source: str, error: ValueError) -> None:
+        self._rates_hz = np.zeros(3)
+        self.get_logger().warn(
+            f"bad rates on {source} ({error}): helices stopped",
+            throttle_duration_sec=_LOG_PERIOD_S,
+        )
+
+    def _take_rates(self, rates: np.ndarray, source: str, answered_stamp) -> None:
+        """Hold ``rates`` [Hz] from now on; release lockstep if they answer the last pose."""
         self._rates_hz = rates
         self._rates_time_s = self.sim_time_s
         if self._rates_stale:
             self._rates_stale = False
-            self.get_logger().info("receiving flagella_rates")
-        if self._lockstep.answer():
+            self.get_logger().info(f"receiving rates on {source}")
+        if self._lockstep.answer(answered_stamp):
             self.tick_callback()  # lockstep: go on at once, not at the next tick
 
     def reset_callback(self, request, response):
@@ -350,7 +403,7 @@ class SimulatorNode(Node):
             return
         if waited_s is not None:
             self.get_logger().warn(
-                f"lockstep: no flagella_rates {waited_s:.3f} s after the pose; going on",
+                f"lockstep: no answer {waited_s:.3f} s after the pose; going on",
                 throttle_duration_sec=5.0,
             )
         target_s, dropped_wall_s = self._pacing.target_s(time.monotonic(), self.sim_time_s)
@@ -379,7 +432,12 @@ class SimulatorNode(Node):
             return False
         published = self._publish_pose()
         self._schedule.advance(self.sim_time_s)
-        if published and self._values["lockstep"] and self._rates_sub.get_publisher_count() > 0:
+        if not (published and self._values["lockstep"]):
+            return False
+        if self._stamped_answers():
+            self._lockstep.wait(time.monotonic(), self._last_pose_stamp)
+            return True
+        if self._rates_sub.get_publisher_count() > 0:
             self._lockstep.wait(time.monotonic())
             return True
         return False
@@ -419,6 +477,7 @@ class SimulatorNode(Node):
         msg.pose = pose_to_msg(measurement.position_m, measurement.orientation_xyzw)
         self._pose_pub.publish(msg)
         self._last_pose_stamp_s = stamp_s
+        self._last_pose_stamp = (msg.header.stamp.sec, msg.header.stamp.nanosec)
         sensor = self._config.sensor
         if sensor.position_noise_m > 0.0 or sensor.angle_noise_rad > 0.0 or sensor.latency_s > 0.0:
             truth = PoseStamped()

@@ -163,3 +163,14 @@ def test_lockstep_holds_until_the_answer_or_the_timeout():
     assert lockstep.blocked(2.2) == (False, None)
     with pytest.raises(ValueError, match="lockstep_timeout_s"):
         Lockstep(math.nan)
+
+
+def test_lockstep_stamped_answers_release_only_their_own_pose():
+    lockstep = Lockstep(0.1)
+    lockstep.wait(1.0, (3, 0))
+    assert not lockstep.answer((2, 990_000_000))  # a late answer to the pose before
+    assert lockstep.awaiting
+    assert lockstep.answer((3, 0)) and not lockstep.awaiting
+    assert not lockstep.answer((3, 0))  # a repeat releases nothing
+    lockstep.wait(2.0, (3, 10_000_000))
+    assert lockstep.answer()  # rates that name no pose (flagella_rates) release any hold

@@ -341,3 +341,55 @@ def test_a_refused_reset_changes_nothing_then_a_good_one_works(
             lambda: np.allclose(_position(poses[-1]), target, rtol=0.0, atol=1e-15),
             5.0,
         )
+
+
+def test_lockstep_a_late_answer_acts_but_does_not_shift_the_loop(ros_context):
+    """In lockstep every pose's steps use the answer stamped with that pose. An answer that
+    misses the lockstep timeout acts when it comes but releases no later pose (taking it as
+    the next pose's answer would run the rest of the mission one period behind)."""
+    from helix_msgs.msg import ControllerState
+    from helix_ros.qos import STATE_QOS
+
+    sim = _simulator(ros_context, lockstep=True, lockstep_timeout_s=0.05, rates_timeout_s=0.0)
+    probe = Probe(ros_context)
+    states = probe.publisher(ControllerState, "controller_state", STATE_QOS)
+    rates_pub = probe.publisher(Float64MultiArray, "flagella_rates", RATES_QOS)
+    steps: list[tuple[float, float]] = []  # (sim time at the step's start, helix 1 rate [Hz])
+    plant_step = sim.plant.step
+
+    def recording_step(rates, dt_s):
+        steps.append((sim.sim_time_s, float(rates[0])))
+        plant_step(rates, dt_s)
+
+    sim.plant.step = recording_step
+    stamps: list[float] = []  # of the poses answered in order, index = pose number
+    late = 20  # the pose whose answer comes only with the next pose's
+    held: list[ControllerState] = []
+
+    def answer(msg: PoseStamped) -> None:
+        if states.get_subscription_count() == 0:
+            return  # count the poses from when the simulator can hear the answers
+        index = len(stamps)
+        stamps.append(stamp_to_s(msg.header.stamp))
+        state = ControllerState()
+        state.header.stamp = msg.header.stamp
+        state.rates_hz = [0.1 * index] * 3
+        if index == late:
+            held.append(state)
+            return
+        for queued in [*held, state]:  # as a controller sends them: rates, then state
+            rates_pub.publish(rates_to_msg(queued.rates_hz))
+            states.publish(queued)
+        held.clear()
+
+    probe.create_subscription(PoseStamped, "pose", answer, POSE_QOS)
+    with spinning(ros_context, sim, probe) as executor:
+        assert spin_until(executor, lambda: len(stamps) >= late + 12, 20.0)
+
+    def rates_between(k: int) -> set[float]:
+        """The helix 1 rates [Hz] of the steps from pose ``k`` to pose ``k + 1``."""
+        return {round(r, 9) for t, r in steps if stamps[k] - 1e-9 <= t < stamps[k + 1] - 1e-9}
+
+    assert rates_between(late) == {round(0.1 * (late - 1), 9)}  # held on after the timeout
+    for k in [*range(late - 8, late), *range(late + 1, late + 10)]:
+        assert rates_between(k) == {round(0.1 * k, 9)}, k
