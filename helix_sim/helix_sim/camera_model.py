@@ -37,7 +37,9 @@ Randomness
 ----------
 The seed seeds three independent streams (noise, latency, drops). Every captured frame draws
 from all three, dropped or not, so a change of ``frame_drop_probability`` does not change the
-noise of the frames that survive, and two models with one seed are identical.
+noise of the frames that survive, and two models with one seed are identical. The draws are
+made in blocks of frames (numpy fills a block in the order single draws would: the same
+numbers, at a fraction of the calls).
 
 All times are in seconds on one clock (plant time headless; the ROS clock of a node).
 """
@@ -55,6 +57,8 @@ from helix_core.rotations import quat_from_rotvec, quat_multiply, quat_normalize
 from helix_sim.params import SensorParams
 
 _TIME_EPS_S = 1e-9
+#: Frames' worth of random numbers drawn at a time.
+_DRAW_BLOCK_FRAMES = 256
 
 
 @dataclass(frozen=True)
@@ -199,9 +203,8 @@ class CameraModel:
             seed if isinstance(seed, np.random.SeedSequence) else np.random.SeedSequence(seed)
         )
         noise_seed, latency_seed, drop_seed = sequence.spawn(3)
-        self._noise_rng = np.random.default_rng(noise_seed)
-        self._latency_rng = np.random.default_rng(latency_seed)
-        self._drop_rng = np.random.default_rng(drop_seed)
+        self._rngs = tuple(np.random.default_rng(s) for s in (noise_seed, latency_seed, drop_seed))
+        self._draws: list[tuple[list[float], float, float]] = []  # next frame's last
         self._grid_start_s: float | None = None
         self._grid_index = 0
         self._last_stamp_s = -math.inf
@@ -282,14 +285,26 @@ class CameraModel:
             self._grid_index += 1
         return self._take(stamp_s, position, orientation)
 
+    def _draw(self) -> tuple[list[float], float, float]:
+        """One frame's random numbers: 6 standard normals (position, rotation vector), a
+        uniform in [0, 1) for the latency, one for the drop."""
+        if not self._draws:
+            noise_rng, latency_rng, drop_rng = self._rngs
+            block = zip(
+                noise_rng.standard_normal((_DRAW_BLOCK_FRAMES, 6)).tolist(),
+                latency_rng.random(_DRAW_BLOCK_FRAMES).tolist(),
+                drop_rng.random(_DRAW_BLOCK_FRAMES).tolist(),
+            )
+            self._draws = list(block)[::-1]
+        return self._draws.pop()
+
     def _take(self, stamp_s: float, position: tuple, orientation: tuple) -> Frame | None:
         sensor = self._sensor
         self.counts.taken += 1
-        noise = self._noise_rng.standard_normal(6)
-        latency = self._latency_rng.uniform(
-            sensor.latency_s - sensor.latency_jitter_s, sensor.latency_s + sensor.latency_jitter_s
-        )
-        dropped = self._drop_rng.random() < sensor.frame_drop_probability
+        noise, latency_u, drop_u = self._draw()
+        low = sensor.latency_s - sensor.latency_jitter_s
+        latency = low + (sensor.latency_s + sensor.latency_jitter_s - low) * latency_u
+        dropped = drop_u < sensor.frame_drop_probability
         if sensor.in_outage(stamp_s):
             self.counts.outage += 1
             return None
@@ -299,10 +314,12 @@ class CameraModel:
         position_array = np.array(position)
         orientation_array = np.array(orientation)
         if sensor.position_noise_m > 0.0:
-            position_array += sensor.position_noise_m * noise[:3]
+            position_array += sensor.position_noise_m * np.array(noise[:3])
         if sensor.angle_noise_rad > 0.0:
             orientation_array = quat_normalize(
-                quat_multiply(orientation, quat_from_rotvec(sensor.angle_noise_rad * noise[3:]))
+                quat_multiply(
+                    orientation, quat_from_rotvec(sensor.angle_noise_rad * np.array(noise[3:]))
+                )
             )
         release = max(stamp_s + max(latency, 0.0), self._last_release_s)
         self._last_release_s = release
