@@ -29,7 +29,8 @@ import dataclasses
 import enum
 import math
 from collections.abc import Mapping
-from dataclasses import dataclass, field
+from dataclasses import dataclass
+from typing import NamedTuple
 
 import numpy as np
 
@@ -399,9 +400,14 @@ def mission_params_from_overrides(
     return dataclasses.replace(params, **converted)
 
 
-@dataclass(frozen=True)
-class MissionOutput:
-    """One step of the mission.
+#: Read-only zeros: the rates and errors of every output without a law.
+_ZERO3 = np.zeros(3)
+_ZERO3.setflags(write=False)
+
+
+class MissionOutput(NamedTuple):
+    """One step of the mission (a named tuple: immutable, and built on every pose at a
+    third of a frozen dataclass's cost). Its arrays are not to be modified.
 
     Attributes
     ----------
@@ -436,7 +442,7 @@ class MissionOutput:
     mode: str
     heading_error_rad: float = 0.0
     distance_m: float = 0.0
-    errors: np.ndarray = field(default_factory=lambda: np.zeros(3))
+    errors: np.ndarray = _ZERO3
     kp: float = 0.0
     ki: float = 0.0
     fault_reason: str = ""
@@ -533,9 +539,6 @@ def scaled_gains(params: MissionParams, scale: float) -> MissionParams:
 
 #: The schedule rebuilds the laws only when its factor moves by more than this (relative).
 _SCHEDULE_STEP = 0.05
-
-_ZERO3 = np.zeros(3)
-_ZERO3.setflags(write=False)
 
 
 class Mission:

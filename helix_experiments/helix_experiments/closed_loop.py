@@ -21,6 +21,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass, field
+from typing import NamedTuple
 
 import numpy as np
 
@@ -74,9 +75,9 @@ class Trace:
         }
 
 
-@dataclass(frozen=True)
-class Step:
-    """A controller's answer to one frame: the rates and what the trace records."""
+class Step(NamedTuple):
+    """A controller's answer to one frame: the rates and what the trace records (a named
+    tuple: one per frame)."""
 
     rates_hz: tuple
     heading_error_rad: float

@@ -50,6 +50,7 @@ import dataclasses
 import math
 from collections import deque
 from dataclasses import dataclass
+from typing import NamedTuple
 
 import numpy as np
 
@@ -137,9 +138,8 @@ class CameraParams:
         return dataclasses.replace(self, **changes)
 
 
-@dataclass(frozen=True)
-class Frame:
-    """A pose as the sensor delivers it.
+class Frame(NamedTuple):
+    """A pose as the sensor delivers it (a named tuple: one per frame).
 
     Attributes
     ----------

@@ -240,8 +240,10 @@ def test_paper_mode_reaches_the_position_whatever_the_align_threshold(threshold_
     assert realigns >= 1
 
 
-def test_output_is_a_frozen_dataclass():
+def test_output_is_immutable():
     out = Mission().update(0.0, [0, 0, 0], IDENTITY)
     assert isinstance(out, MissionOutput)
-    with pytest.raises(dataclasses.FrozenInstanceError):
-        out.stage = Stage.HOLD
+    with pytest.raises(AttributeError):
+        out.stage = Stage.HOLD  # type: ignore[misc]
+    with pytest.raises(ValueError, match="read-only"):
+        out.errors[0] = 1.0  # the shared zeros of an output without a law
