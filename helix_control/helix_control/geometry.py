@@ -46,7 +46,7 @@ ANTIPODAL_TOLERANCE = 1e-9
 
 def _unit(vector, name: str) -> tuple[float, float, float]:
     try:
-        x, y, z = (float(c) for c in vector)
+        x, y, z = map(float, vector)
     except (TypeError, ValueError):
         raise ValueError(f"{name} must be a finite 3-vector, got {vector!r}") from None
     norm = math.sqrt(x * x + y * y + z * z)
@@ -128,21 +128,26 @@ def helix_errors_unchecked(axes, unit_direction) -> tuple[float, float, float]:
     """:func:`helix_errors` in plain floats, without checks: ``axes`` are the body axes X, Y,
     Z in world coordinates (the columns of ``R``, see ``quat_to_axes``), ``unit_direction``
     has length 1."""
-    x_axis, _, z_axis = axes
+    (x0, x1, x2), (y0, y1, y2), (z0, z1, z2) = axes
     d0, d1, d2 = unit_direction
-    cos_theta = x_axis[0] * d0 + x_axis[1] * d1 + x_axis[2] * d2
-    perp = (d0 - cos_theta * x_axis[0], d1 - cos_theta * x_axis[1], d2 - cos_theta * x_axis[2])
+    cos_theta = x0 * d0 + x1 * d1 + x2 * d2
+    u0, u1, u2 = d0 - cos_theta * x0, d1 - cos_theta * x1, d2 - cos_theta * x2
     if cos_theta < 0.0:
-        length = math.sqrt(perp[0] * perp[0] + perp[1] * perp[1] + perp[2] * perp[2])
-        perp = z_axis if length < ANTIPODAL_TOLERANCE else tuple(c / length for c in perp)
+        length = math.sqrt(u0 * u0 + u1 * u1 + u2 * u2)
+        if length < ANTIPODAL_TOLERANCE:
+            u0, u1, u2 = z0, z1, z2
+        else:
+            u0, u1, u2 = u0 / length, u1 / length, u2 / length
     # p_i . perp with p_i = R b_i: the body-frame components of perp, dotted with b_i.
-    body = tuple(a[0] * perp[0] + a[1] * perp[1] + a[2] * perp[2] for a in axes)
-    return tuple(-(b[0] * body[0] + b[1] * body[1] + b[2] * body[2]) for b in _OFFSETS)
+    bx = x0 * u0 + x1 * u1 + x2 * u2
+    by = y0 * u0 + y1 * u1 + y2 * u2
+    bz = z0 * u0 + z1 * u1 + z2 * u2
+    return tuple(-(b0 * bx + b1 * by + b2 * bz) for b0, b1, b2 in _OFFSETS)
 
 
 def error_magnitude(errors) -> float:
     """``sqrt(2/3 * sum(E**2))``: ``sin(heading error)`` up to 90 degrees, 1 beyond."""
-    e0, e1, e2 = (float(v) for v in errors)
+    e0, e1, e2 = map(float, errors)
     return math.sqrt(2.0 / 3.0 * (e0 * e0 + e1 * e1 + e2 * e2))
 
 

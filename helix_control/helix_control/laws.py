@@ -36,7 +36,7 @@ def saturate_rates(rates_hz, omega_max_hz: float) -> np.ndarray:
     omega_max_hz : float
         Limit of each helix rate [Hz], > 0.
     """
-    return np.array(_saturated(tuple(float(v) for v in rates_hz), omega_max_hz))
+    return np.array(_saturated(tuple(map(float, rates_hz)), omega_max_hz))
 
 
 def _saturated(rates_hz: tuple[float, ...], omega_max_hz: float) -> tuple[float, ...]:
@@ -56,7 +56,7 @@ def saturate_about(common_hz: float, deviation_hz, omega_max_hz: float) -> np.nd
     clipped to ``[-omega_max_hz, omega_max_hz]`` first.
     """
     c = min(max(float(common_hz), -omega_max_hz), omega_max_hz)
-    d = tuple(float(v) for v in deviation_hz)
+    d = tuple(map(float, deviation_hz))
     scale = 1.0
     for value in d:
         if value > 0.0:
@@ -106,7 +106,7 @@ class Law(Protocol):
 
 def _as_errors(errors) -> tuple[float, float, float]:
     try:
-        e = tuple(float(v) for v in errors)
+        e = tuple(map(float, errors))
     except (TypeError, ValueError):
         e = None
     if e is None or len(e) != 3:

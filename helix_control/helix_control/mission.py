@@ -679,8 +679,8 @@ class Mission:
         if not math.isfinite(t):
             return self.fault(f"time stamp is not finite: {t!r}")
         try:
-            px, py, pz = (float(c) for c in position_m)
-            qx, qy, qz, qw = (float(c) for c in orientation_xyzw)
+            px, py, pz = map(float, position_m)
+            qx, qy, qz, qw = map(float, orientation_xyzw)
         except (TypeError, ValueError):
             return self.fault(
                 "position must be 3 numbers and orientation 4 numbers, got "

@@ -262,8 +262,8 @@ class CameraModel:
         """
         try:
             stamp_s = float(stamp_s)
-            position = tuple(float(c) for c in position_m)
-            orientation = tuple(float(c) for c in orientation_xyzw)
+            position = tuple(map(float, position_m))
+            orientation = tuple(map(float, orientation_xyzw))
         except (TypeError, ValueError):
             stamp_s, position, orientation = math.nan, (), ()
         if not math.isfinite(stamp_s):

@@ -122,7 +122,7 @@ class Plant:
         self._position_t = tuple(position.tolist())
         self._orientation_t = tuple(orientation.tolist())
         self._euler_rpy = np.array(matrix_to_euler_zyx(quat_to_matrix(orientation)))
-        self._rates = np.zeros(3)
+        self._rates = (0.0, 0.0, 0.0)  # actual helix rates [Hz]
         process_seed, sensor_seed = np.random.SeedSequence(self._config.seed).spawn(2)
         self._process_rng = np.random.default_rng(process_seed)
         self._sensor = CameraModel(self._config.sensor, sensor_seed)
@@ -151,7 +151,7 @@ class Plant:
 
     @property
     def rates_hz(self) -> np.ndarray:
-        return self._rates.copy()
+        return np.array(self._rates)
 
     @property
     def sensor(self) -> CameraModel:
@@ -163,13 +163,17 @@ class Plant:
         step [Hz]."""
         tau = self._config.disturbance.actuator_time_constant_s
         if tau == 0.0:
-            self._rates = np.array(command)
+            self._rates = command
             return command
         decay = math.exp(-dt_s / tau)
         mean_weight = tau * (1.0 - decay) / dt_s
-        start = self._rates.tolist()
-        self._rates = np.array([c + (r - c) * decay for c, r in zip(command, start)])
-        return tuple(c + (r - c) * mean_weight for c, r in zip(command, start))
+        (c1, c2, c3), (r1, r2, r3) = command, self._rates
+        self._rates = (c1 + (r1 - c1) * decay, c2 + (r2 - c2) * decay, c3 + (r3 - c3) * decay)
+        return (
+            c1 + (r1 - c1) * mean_weight,
+            c2 + (r2 - c2) * mean_weight,
+            c3 + (r3 - c3) * mean_weight,
+        )
 
     def step(self, commanded_rates_hz, dt_s: float) -> None:
         """Advance the truth by ``dt_s`` [s] under ``commanded_rates_hz`` [Hz] held constant.
@@ -180,7 +184,7 @@ class Plant:
             If the rates are not 3 finite numbers or ``dt_s`` is not a finite positive number.
         """
         try:
-            w1, w2, w3 = (float(v) for v in commanded_rates_hz)
+            w1, w2, w3 = map(float, commanded_rates_hz)
         except (TypeError, ValueError):
             w1 = math.nan
         if not (math.isfinite(w1) and math.isfinite(w2) and math.isfinite(w3)):
