@@ -14,6 +14,7 @@ pytestmark = pytest.mark.ros
 rclpy = pytest.importorskip("rclpy")
 from geometry_msgs.msg import PoseStamped  # noqa: E402
 from rclpy.parameter import Parameter  # noqa: E402
+from rclpy.qos import HistoryPolicy, QoSProfile, ReliabilityPolicy  # noqa: E402
 from rosgraph_msgs.msg import Clock  # noqa: E402
 from std_msgs.msg import Float64MultiArray  # noqa: E402
 
@@ -24,6 +25,10 @@ from helix_sim.plant import Plant  # noqa: E402
 from support.parameters import assert_refused  # noqa: E402
 from support.probe import Probe, spinning  # noqa: E402
 from support.ros import spin_until  # noqa: E402
+
+EVERY_POSE_QOS = QoSProfile(
+    history=HistoryPolicy.KEEP_LAST, depth=1000, reliability=ReliabilityPolicy.RELIABLE
+)
 
 
 def _simulator(context, **overrides):
@@ -59,7 +64,9 @@ def _still(poses, count=3) -> bool:
 def test_rates_move_the_pose_exactly_as_the_plant_says(ros_context):
     sim = _simulator(ros_context, rates_timeout_s=0.0)
     probe = Probe(ros_context)
-    poses = probe.listen(PoseStamped, "pose", POSE_QOS)
+    # Every pose: a late tick on a loaded machine publishes a burst of them (up to 0.1 s of
+    # wall time x the factor), more than the graph's keep-last-5 queue holds.
+    poses = probe.listen(PoseStamped, "pose", EVERY_POSE_QOS)
     rates = np.array([12.0, 10.0, 6.0])
     with spinning(ros_context, sim, probe) as executor:
         assert spin_until(executor, lambda: len(poses) >= 2, 10.0)
