@@ -63,7 +63,7 @@ def quat_multiply(a_xyzw, b_xyzw) -> np.ndarray:
 
 def quat_from_rotvec(rotvec) -> np.ndarray:
     """Exponential map: the quaternion of a rotation by ``|rotvec|`` rad about ``rotvec``."""
-    rx, ry, rz = (float(v) for v in rotvec)
+    rx, ry, rz = map(float, rotvec)
     return np.array(quat_exp_floats(rx, ry, rz))
 
 
@@ -71,7 +71,7 @@ def quat_to_axes(q_xyzw) -> tuple[tuple[float, float, float], ...]:
     """The body axes X, Y, Z of a unit quaternion ``[x, y, z, w]`` in world coordinates (the
     columns of :func:`quat_to_matrix`), as float tuples: plain floats for the controller's
     per-pose path, where array calls cost more than the arithmetic."""
-    x, y, z, w = (float(v) for v in q_xyzw)
+    x, y, z, w = map(float, q_xyzw)
     return (
         (1 - 2 * (y * y + z * z), 2 * (x * y + z * w), 2 * (x * z - y * w)),
         (2 * (x * y - z * w), 1 - 2 * (x * x + z * z), 2 * (y * z + x * w)),
