@@ -59,6 +59,12 @@ class Stage(enum.IntEnum):
     FAULT = 5
 
 
+# The stages as module constants for the per-pose path: on Python 3.11 an enum member lookup
+# (``Stage.HOLD``) costs about 0.5 us and ``len(Stage)`` 1 us; a pose made a dozen of them.
+_IDLE, _ALIGN, _SWIM, _ORIENT, _HOLD, _FAULT = Stage
+_STAGE_COUNT = len(Stage)
+
+
 @dataclass(frozen=True)
 class Goal:
     """A 5-DOF goal: a position and an approach vector (world frame).
@@ -736,13 +742,13 @@ class Mission:
         """The stage machine's output for a checked pose (``quaternion / norm`` is unit)."""
         px, py, pz = position
         qx, qy, qz, qw = quaternion
-        if self.stage == Stage.FAULT:
-            self._enter(Stage.ALIGN if self.goal is not None else Stage.IDLE)
+        if self.stage == _FAULT:
+            self._enter(_ALIGN if self.goal is not None else _IDLE)
         if self.goal is None:
-            self.stage = Stage.IDLE
-        if self.stage == Stage.IDLE:
+            self.stage = _IDLE
+        if self.stage == _IDLE:
             return MissionOutput(
-                rates_hz=_ZERO3.copy(), stage=Stage.IDLE, law="none", mode=self._params.mode
+                rates_hz=_ZERO3.copy(), stage=_IDLE, law="none", mode=self._params.mode
             )
         axes = quat_to_axes((qx / norm, qy / norm, qz / norm, qw / norm))
         return self._step(dt_s, (px, py, pz), axes)
@@ -788,26 +794,26 @@ class Mission:
         distance = math.sqrt(delta[0] * delta[0] + delta[1] * delta[1] + delta[2] * delta[2])
         x_axis = axes[0]
         approach_error = heading_error_unchecked(x_axis, approach)
-        for _ in range(len(Stage)):
+        for _ in range(_STAGE_COUNT):
             stage = self.stage
             if (
-                stage in (Stage.ORIENT, Stage.HOLD)
+                stage in (_ORIENT, _HOLD)
                 and distance > params.reacquire_factor * position_tolerance_m
             ):
-                self._enter(Stage.ALIGN)
+                self._enter(_ALIGN)
                 continue
-            if stage == Stage.HOLD:
+            if stage == _HOLD:
                 if approach_error > params.reacquire_factor * angle_tolerance_rad:
-                    self._enter(Stage.ORIENT)
+                    self._enter(_ORIENT)
                     continue
                 return self._output(
                     (0.0, 0.0, 0.0), "none", approach_error, distance, (0.0, 0.0, 0.0), (0.0, 0.0)
                 )
-            if stage == Stage.ORIENT:
+            if stage == _ORIENT:
                 if approach_error <= angle_tolerance_rad and self._approach_seen_within(
                     angle_tolerance_rad
                 ):
-                    self._enter(Stage.HOLD)
+                    self._enter(_HOLD)
                     continue
                 errors = helix_errors_unchecked(axes, approach)
                 rates = self._law.update(errors, dt_s)
@@ -824,14 +830,14 @@ class Mission:
                 )
             # ALIGN or SWIM: the target direction is the goal position.
             if distance <= position_tolerance_m:
-                self._enter(Stage.ORIENT)
+                self._enter(_ORIENT)
                 continue
             direction = tuple(c / distance for c in delta)
             errors = helix_errors_unchecked(axes, direction)
             heading = heading_error_unchecked(x_axis, direction)
-            if stage == Stage.ALIGN:
+            if stage == _ALIGN:
                 if heading <= params.align_threshold_rad:
-                    self._enter(Stage.SWIM)
+                    self._enter(_SWIM)
                     continue
                 rates = self._law.update(errors, dt_s)
                 return self._output(
@@ -842,7 +848,7 @@ class Mission:
             if along <= 0.25 * position_tolerance_m or (
                 params.mode == "steer" and heading > params.realign_angle_rad
             ):
-                self._enter(Stage.ALIGN)
+                self._enter(_ALIGN)
                 continue
             swim_hz = min(params.omega_max_hz, params.swim_gain_hz_per_m * along)
             if params.mode == "steer":

@@ -33,6 +33,8 @@ from helix_core.rotations import quat_to_axes
 from helix_sim.plant import Plant
 
 _TIME_EPS_S = 1e-9
+#: Stage lookups hoisted out of the per-frame path (an enum member lookup costs ~0.5 us).
+_HOLD, _FAULT = Stage.HOLD, Stage.FAULT
 
 
 @dataclass
@@ -112,11 +114,11 @@ class MissionController:
         stage = out.stage
         if stage != self._stage:
             self._stage, self.stage_changes = stage, self.stage_changes + 1
-        if stage == Stage.HOLD:
+        if stage == _HOLD:
             self.hold_since_s = now_s if self.hold_since_s is None else self.hold_since_s
         else:
             self.hold_since_s = None
-        done = stage == Stage.FAULT or (
+        done = stage == _FAULT or (
             self.hold_since_s is not None and now_s - self.hold_since_s >= self.hold_for_s
         )
         return Step(
