@@ -39,6 +39,7 @@ from __future__ import annotations
 import math
 from collections import deque
 from dataclasses import dataclass
+from typing import NamedTuple
 
 from helix_core.kinematics import PlantParams, body_twist_floats, rigid_step_floats
 from helix_core.rotations import quat_exp_floats, quat_multiply_floats, quat_to_axes
@@ -185,9 +186,8 @@ def _rotation_residual(q_from: tuple, q_to: tuple) -> tuple[float, float, float]
     return dx * scale, dy * scale, dz * scale
 
 
-@dataclass(frozen=True)
-class Estimate:
-    """The estimator's output for one frame.
+class Estimate(NamedTuple):
+    """The estimator's output for one frame (a named tuple: one per pose).
 
     Attributes
     ----------
@@ -299,7 +299,7 @@ class PoseEstimator:
 
     def command(self, t_s: float, rates_hz) -> None:
         """The rates ``rates_hz`` [Hz] act from ``t_s`` on (until the next command)."""
-        w1, w2, w3 = (float(v) for v in rates_hz)
+        w1, w2, w3 = map(float, rates_hz)
         commands = self._commands
         while commands and commands[-1][0] >= t_s:
             commands.pop()  # a command for the same time (or an earlier clock) replaces it
