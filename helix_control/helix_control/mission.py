@@ -508,6 +508,7 @@ def gain_scale(
     pose_rate_hz: float,
     latency_s: float,
     prediction_error: float,
+    loop_rate: float | None = None,
 ) -> float:
     """The factor in (0, 1] on every loop gain for a pose rate and latency (docs/control.md).
 
@@ -515,9 +516,10 @@ def gain_scale(
     ``g lambda / pose_rate_hz <= schedule_sample_product`` (sampled integrator: stable below
     2, dead-beat at 1) and ``g lambda prediction_error latency_s <= schedule_latency_product``
     (the part of the latency the prediction gets wrong acts as a delay; small-gain bound).
-    An unknown rate (0) counts as fast enough.
+    An unknown rate (0) counts as fast enough. ``loop_rate``: :func:`loop_rate_per_s` of
+    ``params`` and ``plant`` when the caller has it already [1/s] (the mission, every pose).
     """
-    rate = loop_rate_per_s(params, plant)
+    rate = loop_rate_per_s(params, plant) if loop_rate is None else loop_rate
     scale = 1.0
     if pose_rate_hz > 0.0:
         scale = min(scale, params.schedule_sample_product * pose_rate_hz / rate)
@@ -564,6 +566,7 @@ class Mission:
         self._plant = PlantParams() if plant is None else plant
         self._params = params
         self._loop_params = params
+        self._loop_rate_per_s = loop_rate_per_s(params, self._plant)
         self.gain_scale = 1.0
         self._law = build_law(params)
         self._estimator = self._build_estimator()
@@ -602,6 +605,7 @@ class Mission:
             self._params.estimator_params,
         )
         self._params = params
+        self._loop_rate_per_s = loop_rate_per_s(params, self._plant)
         self._loop_params = scaled_gains(params, self.gain_scale)
         self._law = build_law(self._loop_params)
         if estimator_changed:
@@ -760,7 +764,12 @@ class Mission:
         if estimator is None:
             return
         scale = gain_scale(
-            self._params, self._plant, pose_rate_hz, latency_s, estimator.prediction_error
+            self._params,
+            self._plant,
+            pose_rate_hz,
+            latency_s,
+            estimator.prediction_error,
+            self._loop_rate_per_s,
         )
         if abs(scale - self.gain_scale) > _SCHEDULE_STEP * self.gain_scale:
             self.gain_scale = scale
