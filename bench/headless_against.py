@@ -1,0 +1,118 @@
+"""Headless speed against an older revision, in the same run: did a trim make the loop faster?
+
+Run from the repository root::
+
+    .venv/bin/python bench/headless_against.py REV [--rounds 5] [--repeats 5]
+
+Checks ``REV`` out into a temporary git worktree and times the Fig. 6 mission (the
+closed loop of ``helix_experiments.experiments.run_setup``) there and in this checkout, one
+process after the other, ``--rounds`` times in turn; each process reports the best CPU time
+(``time.process_time``) of ``--repeats`` runs per case after one warm-up run. CPU time and
+alternation make the ratio stand on a shared machine whose speed drifts 2-3x within the hour.
+Prints the best of all rounds per checkout and case, the ratio (REV / this checkout: > 1 is
+faster now), and a digest of each trace: equal digests mean the two checkouts fly the same
+mission to the last bit. Cases: 100 Hz perfect sensor with ``estimator=none`` and with the
+default estimator, and a 30 Hz / 50 ms noisy camera with drops.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import subprocess
+import sys
+import tempfile
+from pathlib import Path
+
+ROOT = Path(__file__).resolve().parents[1]
+
+CASES = {
+    "100 Hz, estimator none": {"estimator": "none"},
+    "100 Hz, default estimator": {},
+    "30 Hz / 50 ms noisy camera": {
+        "pose_rate_hz": 30,
+        "latency_s": 0.05,
+        "latency_jitter_s": 0.01,
+        "position_noise_m": 2e-6,
+        "angle_noise_rad": 2e-3,
+        "frame_drop_probability": 0.05,
+    },
+}
+
+# Run in a child process with the checkout's packages first on sys.path; prints one JSON line.
+_CHILD = """
+import hashlib, json, sys, time, warnings
+from pathlib import Path
+root, repeats, cases = Path(sys.argv[1]), int(sys.argv[2]), json.loads(sys.argv[3])
+sys.path[:0] = [str(p) for p in sorted(root.glob("helix_*")) if (p / "setup.py").is_file()]
+warnings.simplefilter("ignore")
+from helix_experiments.experiments import resolve, run_setup
+run_setup(resolve("fig6"))
+out = {}
+for name, overrides in cases.items():
+    best = None
+    for _ in range(repeats):
+        start = time.process_time()
+        trace, metrics = run_setup(resolve("fig6", overrides=overrides))
+        cpu = time.process_time() - start
+        best = cpu if best is None else min(best, cpu)
+    rows = [trace.time_s, [list(map(float, p)) for p in trace.position_m], trace.rates_hz]
+    digest = hashlib.sha1(json.dumps(rows, default=float).encode()).hexdigest()[:12]
+    out[name] = {"cpu_s": best, "simulated_s": metrics["duration_s"], "digest": digest}
+print(json.dumps(out))
+"""
+
+
+def _measure(root: Path, repeats: int) -> dict:
+    result = subprocess.run(
+        [sys.executable, "-c", _CHILD, str(root), str(repeats), json.dumps(CASES)],
+        check=True,
+        capture_output=True,
+        text=True,
+    )
+    return json.loads(result.stdout.splitlines()[-1])
+
+
+def main(argv=None) -> int:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("rev", help="the older revision (any git revision)")
+    parser.add_argument("--rounds", type=int, default=5)
+    parser.add_argument("--repeats", type=int, default=5)
+    args = parser.parse_args(argv)
+    print(
+        f"command: python bench/headless_against.py {args.rev} --rounds {args.rounds} "
+        f"--repeats {args.repeats}"
+    )
+    with tempfile.TemporaryDirectory(prefix="helix-against-") as scratch:
+        old_root = Path(scratch) / "checkout"
+        subprocess.run(
+            ["git", "-C", str(ROOT), "worktree", "add", "--detach", "-q", str(old_root), args.rev],
+            check=True,
+        )
+        try:
+            best: dict[str, dict[str, dict]] = {"old": {}, "new": {}}
+            for _ in range(args.rounds):
+                for label, root in (("old", old_root), ("new", ROOT)):
+                    for name, figures in _measure(root, args.repeats).items():
+                        kept = best[label].get(name)
+                        if kept is None or figures["cpu_s"] < kept["cpu_s"]:
+                            best[label][name] = figures
+        finally:
+            subprocess.run(
+                ["git", "-C", str(ROOT), "worktree", "remove", "--force", str(old_root)],
+                check=True,
+            )
+    for name in CASES:
+        old, new = best["old"][name], best["new"][name]
+        same = "same trace" if old["digest"] == new["digest"] else "TRACES DIFFER"
+        print(
+            f"{name}: {args.rev} {old['cpu_s'] * 1e3:.1f} ms CPU "
+            f"({old['simulated_s'] / old['cpu_s']:.0f}x real time), this checkout "
+            f"{new['cpu_s'] * 1e3:.1f} ms ({new['simulated_s'] / new['cpu_s']:.0f}x): "
+            f"{old['cpu_s'] / new['cpu_s']:.2f}x faster; {same}"
+        )
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
