@@ -1,11 +1,9 @@
 """How the simulator paces sim time against wall time (ROS-free): the real-time factor with a
-bounded backlog, the pose schedule, and lockstep.
+bounded backlog, and lockstep.
 
 - :class:`Pacing`: at a tick, sim time may run up to ``real_time_factor`` x the wall time
   since an anchor. A tick more than ``max_backlog_wall_s`` late (a loaded machine) drops the
   backlog instead of racing to catch up, so the factor is an upper bound.
-- :class:`PoseSchedule`: a pose every ``period_s`` of sim time; a schedule that falls behind
-  skips to the next period instead of publishing a burst.
 - :class:`Lockstep`: after a pose, sim time holds until the rates answer it or
   ``timeout_s`` of wall time passes. Rates that name the pose they answer (its stamp) release
   only that pose's hold, so a late answer to an older pose is not taken for the new one's.
@@ -54,26 +52,6 @@ class Pacing:
             anchor_wall_s, anchor_sim_s = wall_s - self.max_backlog_wall_s, sim_s
             self._anchor = (anchor_wall_s, anchor_sim_s)
         return anchor_sim_s + (wall_s - anchor_wall_s) * rtf, dropped_wall_s
-
-
-class PoseSchedule:
-    """Sim times at which a pose is due, every ``period_s``."""
-
-    def __init__(self, period_s: float, first_s: float = 0.0):
-        self.restart(period_s, first_s)
-
-    def restart(self, period_s: float, first_s: float) -> None:
-        """A new period; the next pose is due at ``first_s``."""
-        self.period_s = _positive("pose period", period_s)
-        self.next_s = float(first_s)
-
-    def due(self, sim_s: float) -> bool:
-        return sim_s >= self.next_s - TIME_EPS_S
-
-    def advance(self, sim_s: float) -> None:
-        """A pose went out (or was due) at ``sim_s``: the next one a period on, and at least
-        half a period after ``sim_s`` (no burst after a stall)."""
-        self.next_s = max(self.next_s + self.period_s, sim_s + 0.5 * self.period_s)
 
 
 class Lockstep:

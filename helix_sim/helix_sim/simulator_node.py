@@ -5,9 +5,11 @@ Topics (relative; the node runs in ``/helix`` unless remapped with ``-r __ns:=/o
 - subscribes ``flagella_rates`` (std_msgs/Float64MultiArray): helix 1, 2, 3 [Hz], held
   (zero-order hold) until the next message; after ``rates_timeout_s`` of sim time without a
   message the helices stop. A bad message (wrong length, NaN/inf) stops them too.
-- publishes ``pose`` (geometry_msgs/PoseStamped, frame ``world_frame``) at ``pose_rate_hz`` of
-  sim time, as the sensor reports it: noise, and a stamp equal to the time the pose was true
-  (so the sensor latency shows as old stamps; a stamp is never repeated).
+- publishes ``pose`` (geometry_msgs/PoseStamped, frame ``world_frame``) as the sensor model
+  (:mod:`helix_sim.camera_model`, the one the headless runner uses) delivers frames: captured
+  every ``1 / pose_rate_hz`` of sim time, with noise and drops, published at its release time
+  (capture + latency and jitter, to the integration step), stamped with the time the pose was
+  true (so the latency shows as old stamps; a stamp is never repeated).
 - publishes ``pose_truth`` (same type, stamp = now) when the sensor has noise or latency.
 - publishes ``/clock`` (rosgraph_msgs/Clock) when ``publish_clock``: sim time, which
   ``use_sim_time:=true`` nodes follow; once before every pose (so no node sees a pose from its
@@ -66,7 +68,8 @@ from helix_ros.messages import (
 from helix_ros.node_main import run_node
 from helix_ros.parameters import checked_changes, declare
 from helix_ros.qos import CLOCK_QOS, POSE_QOS, RATES_QOS, STATE_QOS
-from helix_sim.pacing import TIME_EPS_S, Lockstep, Pacing, PoseSchedule
+from helix_sim.camera_model import Frame
+from helix_sim.pacing import TIME_EPS_S, Lockstep, Pacing
 from helix_sim.params import PARAMETERS, SimConfig, config_from_overrides
 from helix_sim.plant import Plant
 
@@ -217,7 +220,6 @@ class SimulatorNode(Node):
         )
         self._time_offset_s = 0.0  # sim time = offset + plant time
         self._pacing = Pacing(values["real_time_factor"], _MAX_BACKLOG_WALL_S)
-        self._schedule = PoseSchedule(1.0 / values["pose_rate_hz"])
         self._lockstep = Lockstep(values["lockstep_timeout_s"])
         self._last_pose_stamp_s = -math.inf
         self._last_pose_stamp: tuple[int, int] | None = None  # (sec, nanosec) as published
@@ -269,13 +271,9 @@ class SimulatorNode(Node):
             self._restart_plant(self._plant.position_m, self._plant.orientation_xyzw)
         self._lockstep.timeout_s = self._values["lockstep_timeout_s"]
         self._subscribe_answers()
-        if any(
-            old[name] != values[name]
-            for name in ("real_time_factor", "tick_rate_hz", "pose_rate_hz")
-        ):
+        if any(old[name] != values[name] for name in ("real_time_factor", "tick_rate_hz")):
             self._pacing.real_time_factor = self._values["real_time_factor"]
             self._pacing.anchor()
-            self._schedule.restart(1.0 / self._values["pose_rate_hz"], self.sim_time_s)
             self._start_timer()
         return SetParametersResult(successful=True)
 
@@ -417,21 +415,23 @@ class SimulatorNode(Node):
             )
         dt_s = 1.0 / values["integration_rate_hz"]
         rates = self._held_rates()
-        # A pose due now (the first one, at the start or after a reset) goes out before the
-        # plant moves; then one after every step that reaches the next pose time.
-        awaiting = self._publish_due_pose()
+        # A frame due now (the first one, at the start or after a reset) goes out before the
+        # plant moves; then the frames the sensor delivers by the end of each step.
+        awaiting = self._publish_delivered()
         while not awaiting and self.sim_time_s + dt_s <= target_s + TIME_EPS_S:
             self._plant.step(rates, dt_s)
-            awaiting = self._publish_due_pose()
+            awaiting = self._publish_delivered()
         if time.monotonic() - self._last_clock_wall_s >= _CLOCK_PERIOD_WALL_S:
             self._publish_clock()
 
-    def _publish_due_pose(self) -> bool:
-        """Publish the pose if its time has come; True when lockstep now awaits the rates."""
-        if not self._schedule.due(self.sim_time_s):
-            return False
-        published = self._publish_pose()
-        self._schedule.advance(self.sim_time_s)
+    def _publish_delivered(self) -> bool:
+        """Offer the true pose to the sensor and publish every frame it delivers by now, each
+        at its release time (to the integration step: the sensor model's own schedule, as
+        headless); True when lockstep now awaits the answer to the last one."""
+        self._plant.capture()
+        published = False
+        for frame in self._plant.delivered():
+            published = self._publish_frame(frame) or published
         if not (published and self._values["lockstep"]):
             return False
         if self._stamped_answers():
@@ -464,24 +464,25 @@ class SimulatorNode(Node):
             self._last_clock_s = now
             self._last_clock_wall_s = time.monotonic()
 
-    def _publish_pose(self) -> bool:
-        measurement = self._plant.measure()
-        stamp_s = self._time_offset_s + measurement.stamp_s
+    def _publish_frame(self, frame: Frame) -> bool:
+        """Publish ``frame`` as ``pose`` (and the truth now); False if it is not newer than
+        the last pose published (a restarted plant's first frames)."""
+        stamp_s = self._time_offset_s + frame.stamp_s
         if stamp_s <= self._last_pose_stamp_s:
-            return False  # the sensor has nothing newer yet (latency after start or reset)
+            return False
         self._publish_clock()  # /clock first, so no subscriber sees a pose from its future
-        frame = self._values["world_frame"]
+        world_frame = self._values["world_frame"]
         msg = PoseStamped()
-        msg.header.frame_id = frame
+        msg.header.frame_id = world_frame
         msg.header.stamp = s_to_stamp(stamp_s)
-        msg.pose = pose_to_msg(measurement.position_m, measurement.orientation_xyzw)
+        msg.pose = pose_to_msg(frame.position_m, frame.orientation_xyzw)
         self._pose_pub.publish(msg)
         self._last_pose_stamp_s = stamp_s
         self._last_pose_stamp = (msg.header.stamp.sec, msg.header.stamp.nanosec)
         sensor = self._config.sensor
         if sensor.position_noise_m > 0.0 or sensor.angle_noise_rad > 0.0 or sensor.latency_s > 0.0:
             truth = PoseStamped()
-            truth.header.frame_id = frame
+            truth.header.frame_id = world_frame
             truth.header.stamp = s_to_stamp(self.sim_time_s)
             truth.pose = pose_to_msg(self._plant.position_m, self._plant.orientation_xyzw)
             self._truth_pub.publish(truth)

@@ -1,5 +1,5 @@
 """Node policy in ROS-free classes: the controller's pose gate and stale-pose watchdog, the
-simulator's pacing, pose schedule and lockstep. Each refusal is followed by an input that
+simulator's pacing and lockstep. Each refusal is followed by an input that
 passes, and a refusal changes nothing."""
 
 from __future__ import annotations
@@ -10,7 +10,7 @@ import pytest
 
 from helix_control.pose_gate import GateLimits, PoseGate
 from helix_control.watchdog import PoseWatchdog
-from helix_sim.pacing import Lockstep, Pacing, PoseSchedule
+from helix_sim.pacing import Lockstep, Pacing
 
 NOW_S = 100.0
 HERE = (0.0, 0.0, 0.0)
@@ -134,20 +134,6 @@ def test_pacing_runs_at_the_real_time_factor_and_drops_a_backlog():
     assert pacing.target_s(wall_s=20.0, sim_s=0.6) == (0.6, 0.0)
     with pytest.raises(ValueError, match="real_time_factor must be finite and > 0"):
         Pacing(0.0)
-
-
-def test_pose_schedule_period_and_no_burst_after_a_stall():
-    schedule = PoseSchedule(0.01)
-    assert schedule.due(0.0)
-    schedule.advance(0.0)
-    assert not schedule.due(0.005) and schedule.due(0.01)
-    schedule.advance(0.01)
-    schedule.advance(0.5)  # a stall: the next pose half a period on, not 49 in a row
-    assert schedule.next_s == pytest.approx(0.505)
-    schedule.restart(0.02, 1.0)
-    assert schedule.due(1.0) and schedule.period_s == 0.02
-    with pytest.raises(ValueError, match="pose period"):
-        schedule.restart(-1.0, 0.0)
 
 
 def test_lockstep_holds_until_the_answer_or_the_timeout():

@@ -400,3 +400,19 @@ def test_lockstep_a_late_answer_acts_but_does_not_shift_the_loop(ros_context):
     assert rates_between(late) == {round(0.1 * (late - 1), 9)}  # held on after the timeout
     for k in [*range(late - 8, late), *range(late + 1, late + 10)]:
         assert rates_between(k) == {round(0.1 * k, 9)}, k
+
+
+def test_each_frame_goes_out_at_its_release_time_not_at_the_next_pose_time(ros_context):
+    """33 ms of latency at 100 Hz: every pose is published 33 ms (to the 1 ms integration
+    step) after its stamp, as the sensor model releases it headless, not at the next 10 ms
+    pose time (40 ms)."""
+    sim = _simulator(ros_context, latency_s=0.033, rates_timeout_s=0.0)
+    probe = Probe(ros_context)
+    poses = probe.listen(PoseStamped, "pose", EVERY_POSE_QOS)
+    truths = probe.listen(PoseStamped, "pose_truth", EVERY_POSE_QOS)
+    with spinning(ros_context, sim, probe) as executor:
+        assert spin_until(executor, lambda: len(truths) >= 30 and len(poses) >= 30, 10.0)
+    lags = [stamp_to_s(t.header.stamp) - stamp_to_s(p.header.stamp) for p, t in zip(poses, truths)]
+    assert_allclose(lags, 0.033, atol=1e-6)
+    stamps = np.diff([stamp_to_s(p.header.stamp) for p in poses])
+    assert_allclose(stamps, 0.01, atol=1e-6)
