@@ -258,3 +258,34 @@ def test_a_rate_change_keeps_the_next_capture_and_uses_the_new_period():
 def test_sensor_params_are_validated(changes, match):
     with pytest.raises(ValueError, match=match):
         SensorParams(**changes)
+
+
+def test_block_draws_are_the_numbers_of_one_draw_per_frame():
+    """The model draws its random numbers in blocks; across block boundaries every frame's
+    latency, drop and noise are those of one numpy call per frame on the same streams."""
+    sensor = SensorParams(
+        pose_rate_hz=100.0,
+        latency_s=0.02,
+        latency_jitter_s=0.01,
+        frame_drop_probability=0.3,
+        position_noise_m=1e-6,
+        angle_noise_rad=0.0,
+    )
+    model = CameraModel(sensor, seed=7)
+    noise_rng, latency_rng, drop_rng = (
+        np.random.default_rng(s) for s in np.random.SeedSequence(7).spawn(3)
+    )
+    position = (1e-3, -2e-3, 3e-3)
+    last_release = -math.inf
+    for k in range(700):  # more than two blocks of 256 frames
+        t = k * 0.01
+        frame = model.offer(t, position, IDENTITY)
+        noise = noise_rng.standard_normal(6)
+        latency = latency_rng.uniform(0.01, 0.03)
+        dropped = drop_rng.random() < 0.3
+        assert (frame is None) == dropped, k
+        if frame is not None:
+            last_release = max(t + latency, last_release)  # first in, first out
+            assert frame.release_s == pytest.approx(last_release, abs=1e-15), k
+            assert_allclose(frame.position_m, np.array(position) + 1e-6 * noise[:3], rtol=0, atol=0)
+        model.pop_due(t)
