@@ -227,6 +227,7 @@ class SimulatorNode(Node):
         self._last_clock_wall_s = -math.inf
         self._rates_hz = np.zeros(3)
         self._rates_time_s: float | None = None  # sim time of the last good rates message
+        self._rates_source = "flagella_rates"  # its topic (controller_state in lockstep)
         self._rates_stale = True
 
         self._pose_pub = self.create_publisher(PoseStamped, "pose", POSE_QOS)
@@ -354,6 +355,7 @@ class SimulatorNode(Node):
         """Hold ``rates`` [Hz] from now on; release lockstep if they answer the last pose."""
         self._rates_hz = rates
         self._rates_time_s = self.sim_time_s
+        self._rates_source = source
         if self._rates_stale:
             self._rates_stale = False
             self.get_logger().info(f"receiving rates on {source}")
@@ -452,7 +454,8 @@ class SimulatorNode(Node):
             if not self._rates_stale:
                 self._rates_stale = True
                 self.get_logger().warn(
-                    f"no flagella_rates for {timeout:g} s of sim time: helices stopped"
+                    f"no rates on {self._rates_source} for {timeout:g} s of sim time: "
+                    "helices stopped"
                 )
             return np.zeros(3)
         return self._rates_hz
