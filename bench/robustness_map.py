@@ -5,73 +5,79 @@ Run from the repository root (after ``source env.sh``)::
     python bench/robustness_map.py [--estimator kalman|none] [--seeds 3] [--jobs 2]
         [--out docs/robustness_map_kalman.md] [--figure docs/figures/robustness_map_kalman.png]
 
-The grid is that of ``sweeps/robustness_map.yaml`` (issue 13): pose rate {30, 60, 100, 500}
-Hz x latency {0, 20, 50, 100} ms (jitter 20 % of it) x noise {none; 2 um and 2 mrad} x
-thrust efficiency {0.8, 1.0, 1.2 on all helices; 0.9 on helix 2} x pitch disturbance
-{0, 0.05 rad/s}, seeds 0..N-1. A run passes if it reaches HOLD with the TRUE final position
-error <= 10 um, TRUE approach error <= 0.1 deg and total time <= 16 s (<= 12 s in the ideal
-cell). Prints one line per failing run and a summary; ``--out`` writes a markdown table of
-the worst run per (rate, latency) cell, ``--figure`` a heat map of the runs passing.
-Evaluated with the same ``resolve``/``run_setup`` the ``experiment`` command uses.
+The runs are those of ``sweeps/robustness_map.yaml`` (issue 13), expanded by the ``sweep``
+tool's own :func:`~helix_experiments.sweep_spec.expand` and run by its ``run_one``: pose rate
+{30, 60, 100, 500} Hz x latency {0, 20, 50, 100} ms (jitter 20 % of it) x noise {none; 2 um
+and 2 mrad} x thrust efficiency {0.8, 1.0, 1.2 on all helices; 0.9 on helix 2} x pitch
+disturbance {0, 0.05 rad/s}, seeds 0..N-1, with ``estimator`` set. A run passes if it reaches
+HOLD with the TRUE final position error <= 10 um, TRUE approach error <= 0.1 deg and total
+time <= 16 s (<= 12 s in the ideal cell). Prints one line per failing run and a summary;
+``--out`` writes a markdown table of the worst run per (rate, latency) cell, ``--figure`` a
+heat map of the runs passing.
 """
 
 from __future__ import annotations
 
 import argparse
-import itertools
 import multiprocessing
 import sys
 import time
+from pathlib import Path
 
 import source_paths  # noqa: F401  (the helix sources on sys.path)
 
-from helix_experiments.experiments import resolve, run_setup
+from helix_experiments.sweep_run import run_one
+from helix_experiments.sweep_spec import Run, expand, read_spec_file, spec_from_mapping
+from helix_experiments.sweep_store import METRIC_PREFIX
 
-RATES_HZ = (30.0, 60.0, 100.0, 500.0)
-LATENCIES_S = (0.0, 0.02, 0.05, 0.1)
-NOISES = ((0.0, 0.0), (2e-6, 2e-3))
-EFFICIENCIES = ("0.8,0.8,0.8", "1,1,1", "1.2,1.2,1.2", "1,0.9,1")
-DISTURBANCES = ("0,0,0", "0,0.05,0")
+SPEC = Path(__file__).resolve().parents[1] / "sweeps" / "robustness_map.yaml"
+
+#: The ideal cell (its budget is 12 s, every other cell's 16 s).
+IDEAL = {
+    "pose_rate_hz": 100,
+    "latency_s": 0.0,
+    "angle_noise_rad": 0.0,
+    "position_noise_m": 0.0,
+    "thrust_efficiency": "1,1,1",
+    "disturbance_omega_radps": "0,0,0",
+}
 
 
-def cell_overrides(rate, latency, noise, efficiency, disturbance, seed, estimator) -> dict:
-    """The ``--param`` overrides of one run."""
-    return {
-        "pose_rate_hz": rate,
-        "latency_s": latency,
-        "latency_jitter_s": 0.2 * latency,
-        "position_noise_m": noise[0],
-        "angle_noise_rad": noise[1],
-        "thrust_efficiency": efficiency,
-        "disturbance_omega_radps": disturbance,
-        "seed": seed,
-        "estimator": estimator,
+def map_runs(estimator: str, seeds: int) -> list[Run]:
+    """The spec's runs with ``estimator`` fixed and seeds 0..``seeds``-1."""
+    data = read_spec_file(SPEC)
+    data["seeds"] = seeds
+    data["params"] = {**(data.get("params") or {}), "estimator": estimator}
+    return expand(spec_from_mapping(data))
+
+
+def swept(run: Run) -> dict[str, object]:
+    """The run's parameters but the fixed ``estimator``."""
+    return {name: value for name, value in run.overrides if name != "estimator"}
+
+
+def judge(run: Run) -> tuple[Run, dict, bool]:
+    """Run one map run; ``(run, metrics, passed)``."""
+    row = run_one(run)
+    metrics = {
+        name.removeprefix(METRIC_PREFIX): value
+        for name, value in row.items()
+        if name.startswith(METRIC_PREFIX)
     }
-
-
-def run_one(key):
-    """Run one cell; ``(key, metrics, passed)``."""
-    rate, latency, noise, efficiency, disturbance, seed, estimator = key[:7]
-    overrides = cell_overrides(rate, latency, noise, efficiency, disturbance, seed, estimator)
-    overrides.update(key[7] if len(key) > 7 else {})
-    _, metrics = run_setup(resolve("fig6", overrides=overrides))
-    ideal = (
-        latency == 0.0
-        and noise == (0.0, 0.0)
-        and efficiency == "1,1,1"
-        and disturbance == "0,0,0"
-        and rate == 100.0
-    )
-    limit_s = 12.0 if ideal else 16.0
+    if row["status"] != "ok":
+        print(f"ERROR {swept(run)} seed {run.seed}: {row['error']}", flush=True)
+        return run, metrics, False
+    parameters = swept(run)
+    ideal = all(parameters[name] == value for name, value in IDEAL.items())
     total = metrics["total_time_s"]
     passed = (
         bool(metrics["converged"])
         and total is not None
-        and total <= limit_s
+        and total <= (12.0 if ideal else 16.0)
         and metrics["final_position_error_m"] <= 10e-6
         and metrics["final_heading_error_deg"] <= 0.1
     )
-    return key, metrics, passed
+    return run, metrics, passed
 
 
 def main(argv=None) -> int:
@@ -82,39 +88,38 @@ def main(argv=None) -> int:
     parser.add_argument("--out", help="markdown file for the table")
     parser.add_argument("--figure", help="PNG file for the heat map (passed runs per cell)")
     args = parser.parse_args(argv)
-    keys = [
-        (*cell, seed, args.estimator)
-        for cell in itertools.product(RATES_HZ, LATENCIES_S, NOISES, EFFICIENCIES, DISTURBANCES)
-        for seed in range(args.seeds)
-    ]
+    runs = map_runs(args.estimator, args.seeds)
     print(
         f"command: python bench/robustness_map.py --estimator {args.estimator} "
-        f"--seeds {args.seeds}; {len(keys)} runs"
+        f"--seeds {args.seeds}; {len(runs)} runs"
     )
     started = time.perf_counter()
     with multiprocessing.Pool(args.jobs) as pool:
-        results = pool.map(run_one, keys, chunksize=4)
+        results = pool.map(judge, runs, chunksize=4)
     wall = time.perf_counter() - started
-    failed = [(key, metrics) for key, metrics, passed in results if not passed]
-    for key, metrics in failed:
+    failed = [(run, metrics) for run, metrics, passed in results if not passed]
+    for run, metrics in failed:
         print(
             "FAIL",
-            key[:6],
-            metrics["total_time_s"],
-            metrics["final_position_error_m"],
-            metrics["final_heading_error_deg"],
+            swept(run),
+            f"seed {run.seed}",
+            metrics.get("total_time_s"),
+            metrics.get("final_position_error_m"),
+            metrics.get("final_heading_error_deg"),
         )
     worst: dict[tuple, dict] = {}
-    for key, metrics, passed in results:
+    for run, metrics, passed in results:
+        parameters = swept(run)
         cell = worst.setdefault(
-            key[:2], {"runs": 0, "passed": 0, "time": 0.0, "position": 0.0, "angle": 0.0}
+            (float(parameters["pose_rate_hz"]), float(parameters["latency_s"])),
+            {"runs": 0, "passed": 0, "time": 0.0, "position": 0.0, "angle": 0.0},
         )
         cell["runs"] += 1
         cell["passed"] += passed
-        total = metrics["total_time_s"]
+        total = metrics.get("total_time_s")
         cell["time"] = max(cell["time"], float("inf") if total is None else total)
-        cell["position"] = max(cell["position"], metrics["final_position_error_m"] or 0.0)
-        cell["angle"] = max(cell["angle"], metrics["final_heading_error_deg"] or 0.0)
+        cell["position"] = max(cell["position"], metrics.get("final_position_error_m") or 0.0)
+        cell["angle"] = max(cell["angle"], metrics.get("final_heading_error_deg") or 0.0)
     lines = [
         f"estimator={args.estimator}: {len(results) - len(failed)}/{len(results)} runs pass "
         f"({wall:.0f} s wall, {args.jobs} processes)",
@@ -145,18 +150,20 @@ def heat_map(worst: dict, estimator: str, path: str) -> None:
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
+    rates = sorted({rate for rate, _ in worst})
+    latencies = sorted({latency for _, latency in worst})
     fraction = [
-        [worst[(rate, latency)]["passed"] / worst[(rate, latency)]["runs"] for rate in RATES_HZ]
-        for latency in LATENCIES_S
+        [worst[(rate, latency)]["passed"] / worst[(rate, latency)]["runs"] for rate in rates]
+        for latency in latencies
     ]
     figure, axes = plt.subplots(figsize=(5.2, 3.6))
     image = axes.imshow(fraction, vmin=0.0, vmax=1.0, cmap="RdYlGn", origin="lower")
-    for i, latency in enumerate(LATENCIES_S):
-        for j, rate in enumerate(RATES_HZ):
+    for i, latency in enumerate(latencies):
+        for j, rate in enumerate(rates):
             cell = worst[(rate, latency)]
             axes.text(j, i, f"{cell['passed']}/{cell['runs']}", ha="center", va="center")
-    axes.set_xticks(range(len(RATES_HZ)), [f"{rate:g}" for rate in RATES_HZ])
-    axes.set_yticks(range(len(LATENCIES_S)), [f"{latency * 1e3:g}" for latency in LATENCIES_S])
+    axes.set_xticks(range(len(rates)), [f"{rate:g}" for rate in rates])
+    axes.set_yticks(range(len(latencies)), [f"{latency * 1e3:g}" for latency in latencies])
     axes.set_xlabel("pose rate [Hz]")
     axes.set_ylabel("latency [ms] (jitter +-20 %)")
     axes.set_title(f"Fig. 6, shipped defaults, estimator={estimator}: runs passing", fontsize=9)

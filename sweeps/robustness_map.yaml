@@ -3,7 +3,7 @@
 # Pass: HOLD with TRUE final position error <= 10 um and TRUE approach error <= 0.1 deg;
 # total time <= 12 s in the ideal cell (100 Hz, no latency, no noise, nominal plant) and
 # <= 16 s in every cell. For contrast run it again with `estimator: none` added to grid.
-# Fallback runner (same cells): python bench/robustness_map.py [--estimator none]
+# Its pass table and figure: python bench/robustness_map.py [--estimator none] (these runs)
 case: fig6
 seeds: 3
 grid:
