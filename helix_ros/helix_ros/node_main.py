@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import faulthandler
 import os
 import signal
 import time
@@ -44,15 +45,15 @@ def _shut_down_within(context, timeout_s: float) -> bool:
 class StopSignals:
     """Python handlers for SIGINT and SIGTERM, installed before ``rclpy.init``.
 
-    rclpy's own handlers (installed by ``rclpy.init``) shut the context down on the first
-    signal and then call the handler that was there before them: this one, which only counts
-    (no ``KeyboardInterrupt`` in the middle of a callback). Once the node stops,
-    :meth:`ignore` makes further signals harmless: a second signal during shutdown (``ros2
-    launch`` forwards Ctrl-C to a process group that already got it) would otherwise be a
-    ``KeyboardInterrupt`` traceback, or, once the interpreter's finalisation has put the
-    default actions back, kill the process (exit -2 / -15) while the node is still closing
-    (the bridge's recording, for one). Python keeps an ignored signal ignored through
-    finalisation.
+    rclpy's own handlers (installed by ``rclpy.init``) wake its signal thread, which shuts
+    the context down, and call the handler that was there before them: this one, which
+    counts (no ``KeyboardInterrupt`` in the middle of a callback) and then ignores both
+    signals (:meth:`ignore`). A second signal (``ros2 launch`` forwards Ctrl-C to a process
+    group that already got it) would otherwise wake rclpy's signal thread again while the
+    node is torn down (see :func:`_spin_until_stopped`), be a ``KeyboardInterrupt``
+    traceback, or, once the interpreter's finalisation has put the default actions back,
+    kill the process (exit -2 / -15) while the node is still closing (the bridge's
+    recording, for one). Python keeps an ignored signal ignored through finalisation.
     """
 
     SIGNALS = (signal.SIGINT, signal.SIGTERM)
@@ -71,6 +72,15 @@ class StopSignals:
 
     def _handle(self, signum, frame) -> None:
         self.count += 1
+        self.ignore()
+
+
+#: Longest wall time the teardown (executor, node, context) may take before the process
+#: prints every thread's stack to stderr and exits with status 1 [s]. Below the supervisor's
+#: 10 s between SIGINT and SIGTERM, so a hang in the middleware's destruction (rclpy/Fast DDS
+#: have known ones, ros2/rclpy#456) is a stack dump in the node's log and a prompt exit, not a
+#: process that only SIGKILL ends.
+SHUTDOWN_HANG_S = 5.0
 
 
 #: Longest wait of one executor turn [s]: a stop signal ends the spin within this even if
@@ -87,13 +97,27 @@ def _spin_until_stopped(node: Node, stop: StopSignals) -> None:
     ``spin`` set it up gave an ``AttributeError`` traceback (1 of 80 trials of SIGINT right
     after ``camera_standin`` came up; 0 of 80 with this function), and the full suite once saw
     that node still running 30 s after one SIGINT. Checking our own count between turns does
-    not depend on rclpy waking the executor either."""
+    not depend on rclpy waking the executor either.
+
+    After a signal the teardown waits (up to :data:`_SIGNAL_SHUTDOWN_WAIT_S`) for rclpy's
+    signal thread to have shut the context down: that thread first triggers every
+    executor's signal guard condition from rclpy's global list, without a lock or the GIL
+    (``trigger_guard_conditions`` in rclpy's ``signal_handler.cpp``), and
+    ``executor.shutdown`` frees that list entry and its guard condition: destroying the
+    executor beside it is a use-after-free. The context is shut down only after the guard
+    conditions were triggered, so ``not context.ok()`` means the thread is done; signals
+    are ignored from then on (a signal before ``rclpy.init`` left rclpy's handler in
+    place)."""
     executor = SingleThreadedExecutor(context=node.context)
     executor.add_node(node)
     try:
         while not stop.count and node.context.ok():
             executor.spin_once(timeout_sec=_SPIN_TURN_S)
     finally:
+        faulthandler.dump_traceback_later(SHUTDOWN_HANG_S, exit=True)  # run_node cancels it
+        stop.ignore()
+        if stop.count:
+            _shut_down_within(node.context, _SIGNAL_SHUTDOWN_WAIT_S)
         executor.remove_node(node)
         executor.shutdown()
 
@@ -110,7 +134,9 @@ def run_node(make_node: Callable[[], Node], name: str, args=None) -> int:
     handling has shut the context down by then (within 1 s), that is a normal stop too.
     Signals: :class:`StopSignals`; any number of SIGINT / SIGTERM from the moment this
     function starts give exit status 0 and no traceback (a signal before the node is built
-    stops it before it spins; further ones during shutdown are ignored).
+    stops it before it spins; further ones during shutdown are ignored). A teardown that
+    takes longer than :data:`SHUTDOWN_HANG_S` dumps the stacks and exits 1; a crash dumps
+    them too (``faulthandler``), into the node's stderr (its log under a supervisor).
 
     Returns
     -------
@@ -118,6 +144,7 @@ def run_node(make_node: Callable[[], Node], name: str, args=None) -> int:
         The process exit status: 0, or 2 for invalid parameters.
     """
     use_low_latency_environment()
+    faulthandler.enable()  # a crash (SIGSEGV, SIGABRT) in rclpy or the middleware: the stacks
     stop = StopSignals()
     stop.install()
     rclpy.init(args=args)
@@ -145,5 +172,6 @@ def run_node(make_node: Callable[[], Node], name: str, args=None) -> int:
         stop.ignore()
         node.destroy_node()
         rclpy.try_shutdown()
+        faulthandler.cancel_dump_traceback_later()  # armed when the spin ended
         stop.ignore()  # rclpy's shutdown put back the handler from before its init
     return 0

@@ -1,12 +1,15 @@
 """``run_node``: a ``RuntimeError`` out of ``spin`` is a normal stop only when the context
-is shut down (what a Ctrl-C inside rclpy's message conversion looks like), else it escapes.
-Each case runs in a child process: ``run_node`` owns rclpy's default context."""
+is shut down (what a Ctrl-C inside rclpy's message conversion looks like), else it escapes;
+a teardown that hangs is a stack dump and exit 1. Each case runs in a child process:
+``run_node`` owns rclpy's default context."""
 
 from __future__ import annotations
 
+import signal
 import subprocess
 import sys
 import textwrap
+import time
 
 import pytest
 
@@ -51,3 +54,51 @@ def test_runtime_error_with_the_context_up_escapes(ros_env):
     result = _run("no-shutdown", ros_env)
     assert result.returncode == 1, result.stderr
     assert "RuntimeError: Unable to convert call argument" in result.stderr
+
+
+_HANGING_TEARDOWN = textwrap.dedent("""
+    import sys
+    import time
+    from rclpy.node import Node
+    from helix_ros.node_main import run_node
+
+    class HangsOnDestroy(Node):
+        def __init__(self):
+            super().__init__("hangs_on_destroy")
+            self.spinning = self.create_timer(0.05, self._say_spinning)
+
+        def _say_spinning(self):
+            print("spinning", flush=True)
+            self.spinning.cancel()
+
+        def destroy_node(self):
+            time.sleep(120)  # a middleware destruction that never returns
+
+    sys.exit(run_node(HangsOnDestroy, "hangs_on_destroy"))
+""")
+
+
+def test_a_hanging_teardown_dumps_the_stacks_and_exits_1(ros_env):
+    from helix_ros.node_main import SHUTDOWN_HANG_S
+
+    child = subprocess.Popen(
+        [sys.executable, "-c", _HANGING_TEARDOWN],
+        env=ros_env,
+        text=True,
+        stdout=subprocess.PIPE,
+        stderr=subprocess.PIPE,
+    )
+    try:
+        assert child.stdout is not None
+        assert child.stdout.readline() == "spinning\n"
+        child.send_signal(signal.SIGINT)
+        signalled = time.monotonic()
+        _, stderr = child.communicate(timeout=60)
+        took_s = time.monotonic() - signalled
+    finally:
+        if child.poll() is None:
+            child.kill()
+            child.wait()
+    assert child.returncode == 1, stderr
+    assert "in destroy_node" in stderr, stderr
+    assert took_s >= SHUTDOWN_HANG_S  # the dump waits the whole allowance, then ends it
