@@ -83,9 +83,19 @@ def fly_fig6(ros_context, ros_env, log_dir):
         done = spin_until(executor, lambda: not goal.alive(), 150.0)
         wall_s = time.monotonic() - started
         assert done, f"goal command still running:\n{logs()}"
-        # The command saw HOLD; a loaded probe may not have read that state yet: wait for it
-        # (a bound; check_fig6 fails if it never comes).
-        spin_until(executor, lambda: any(s.stage == Stage.HOLD for s in states), 30.0)
+
+        # The command saw HOLD; a loaded probe may not have read that state yet, nor the pose
+        # stamped with it (another topic, read in its own order): wait for both (a bound;
+        # check_fig6 fails if they never come).
+        def hold_and_its_pose_read() -> bool:
+            hold = next((s for s in states if s.stage == Stage.HOLD), None)
+            return (
+                hold is not None
+                and bool(poses)
+                and stamp_to_s(poses[-1].header.stamp) >= stamp_to_s(hold.header.stamp)
+            )
+
+        spin_until(executor, hold_and_its_pose_read, 30.0)
         output, text = goal.output(), logs()
     return goal.returncode, output, text, list(poses), list(states), wall_s
 
