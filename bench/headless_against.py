@@ -19,12 +19,10 @@ from __future__ import annotations
 
 import argparse
 import json
-import subprocess
 import sys
-import tempfile
 from pathlib import Path
 
-ROOT = Path(__file__).resolve().parents[1]
+from checkout import ROOT, run_child, worktree
 
 CASES = {
     "100 Hz, estimator none": {"estimator": "none"},
@@ -50,27 +48,25 @@ from helix_experiments.experiments import resolve, run_setup
 run_setup(resolve("fig6"))
 out = {}
 for name, overrides in cases.items():
+    setup = resolve("fig6", overrides=overrides)
     best = None
     for _ in range(repeats):
         start = time.process_time()
-        trace, metrics = run_setup(resolve("fig6", overrides=overrides))
+        trace, metrics = run_setup(setup)
         cpu = time.process_time() - start
         best = cpu if best is None else min(best, cpu)
     rows = [trace.time_s, [list(map(float, p)) for p in trace.position_m], trace.rates_hz]
     digest = hashlib.sha1(json.dumps(rows, default=float).encode()).hexdigest()[:12]
-    out[name] = {"cpu_s": best, "simulated_s": metrics["duration_s"], "digest": digest}
+    keys = ("duration_s", "total_time_s", "final_position_error_m", "final_heading_error_deg")
+    out[name] = {"cpu_s": best, "digest": digest, **{key: metrics[key] for key in keys}}
 print(json.dumps(out))
 """
 
 
-def _measure(root: Path, repeats: int) -> dict:
-    result = subprocess.run(
-        [sys.executable, "-c", _CHILD, str(root), str(repeats), json.dumps(CASES)],
-        check=True,
-        capture_output=True,
-        text=True,
-    )
-    return json.loads(result.stdout.splitlines()[-1])
+def measure_checkout(root: Path, repeats: int) -> dict[str, dict]:
+    """Per case of :data:`CASES`: the best CPU time of ``repeats`` Fig. 6 runs of the
+    checkout at ``root`` (``cpu_s``), its trace's digest and metrics."""
+    return run_child(_CHILD, str(root), str(repeats), json.dumps(CASES))
 
 
 def main(argv=None) -> int:
@@ -83,32 +79,21 @@ def main(argv=None) -> int:
         f"command: python bench/headless_against.py {args.rev} --rounds {args.rounds} "
         f"--repeats {args.repeats}"
     )
-    with tempfile.TemporaryDirectory(prefix="helix-against-") as scratch:
-        old_root = Path(scratch) / "checkout"
-        subprocess.run(
-            ["git", "-C", str(ROOT), "worktree", "add", "--detach", "-q", str(old_root), args.rev],
-            check=True,
-        )
-        try:
-            best: dict[str, dict[str, dict]] = {"old": {}, "new": {}}
-            for _ in range(args.rounds):
-                for label, root in (("old", old_root), ("new", ROOT)):
-                    for name, figures in _measure(root, args.repeats).items():
-                        kept = best[label].get(name)
-                        if kept is None or figures["cpu_s"] < kept["cpu_s"]:
-                            best[label][name] = figures
-        finally:
-            subprocess.run(
-                ["git", "-C", str(ROOT), "worktree", "remove", "--force", str(old_root)],
-                check=True,
-            )
+    best: dict[str, dict[str, dict]] = {"old": {}, "new": {}}
+    with worktree(args.rev) as old_root:
+        for _ in range(args.rounds):
+            for label, root in (("old", old_root), ("new", ROOT)):
+                for name, figures in measure_checkout(root, args.repeats).items():
+                    kept = best[label].get(name)
+                    if kept is None or figures["cpu_s"] < kept["cpu_s"]:
+                        best[label][name] = figures
     for name in CASES:
         old, new = best["old"][name], best["new"][name]
         same = "same trace" if old["digest"] == new["digest"] else "TRACES DIFFER"
         print(
             f"{name}: {args.rev} {old['cpu_s'] * 1e3:.1f} ms CPU "
-            f"({old['simulated_s'] / old['cpu_s']:.0f}x real time), this checkout "
-            f"{new['cpu_s'] * 1e3:.1f} ms ({new['simulated_s'] / new['cpu_s']:.0f}x): "
+            f"({old['duration_s'] / old['cpu_s']:.0f}x real time), this checkout "
+            f"{new['cpu_s'] * 1e3:.1f} ms ({new['duration_s'] / new['cpu_s']:.0f}x): "
             f"{old['cpu_s'] / new['cpu_s']:.2f}x faster; {same}"
         )
     return 0

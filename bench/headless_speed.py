@@ -1,92 +1,73 @@
-"""Headless speed: the Fig. 6 mission (perfect 100 Hz sensor) against real time.
+"""Headless speed: the Fig. 6 mission against real time, and against the code issue 12 timed.
 
-Run from the repository root::
+Run from the repository root (needs the git history: not a shallow clone)::
 
-    .venv/bin/python bench/headless_speed.py
+    .venv/bin/python bench/headless_speed.py [--rounds 5] [--repeats 5]
 
-Times :func:`helix_experiments.experiments.run_setup` (the event-driven closed loop: one
-plant step per frame event, the estimator, the mission) for the Fig. 6 mission, with the
-estimator (the default) and without, best of a few repeats, after one warm-up run that
-builds the fuzzy surface (its one-off cost is printed too). Baseline in the same run: the
-fixed-period loop this project used before (``Plant.measure``, ``Mission.update``,
-``Plant.step`` every 10 ms, no estimator, a list of arrays per row), on the same cores.
-Also prints a 30 Hz / 50 ms camera run and, for scale, what one ``skfuzzy.control``
-evaluation per controller per step would cost.
+Issue 12 timed Fig. 6 behind the perfect 100 Hz sensor at 169x real time (0.066 s of wall
+time for 11.1 s): the code of revision ``9107db2`` (a fixed 10 ms loop of ``Plant.measure``,
+``Mission.update``, ``Plant.step``; no estimator), and asked for >= 300x, i.e. 300 / 169 =
+1.78x its speed. This machine's speed drifts 2-3x within a day, so the bench times that
+revision (in a temporary git worktree) and this checkout in the same run: in turn, in child
+processes, ``--rounds`` times, each the best CPU time (``time.process_time``) of
+``--repeats`` runs after one warm-up run. It prints the real-time factors measured here, each
+case's speed as a multiple of the issue's code, and that multiple applied to the issue's 169x
+(what the case would make on the machine as it ran when the issue was filed). Cases of this
+checkout (``bench/headless_against.py``'s): ``estimator=none`` (the issue's setting), the
+default estimator, and a 30 Hz / 50 ms noisy camera. Also prints the one-off cost of building
+the fuzzy surface, and for scale what one ``skfuzzy.control`` evaluation per controller per
+step would cost.
 """
 
 from __future__ import annotations
 
+import argparse
 import sys
 import time
 import warnings
 
-import numpy as np
 import source_paths  # noqa: F401  (the helix sources on sys.path)
+from checkout import ROOT, run_child, worktree
+from headless_against import measure_checkout
 
-from helix_control.mission import Goal, Mission, Stage
-from helix_experiments.experiments import _start_quaternion, resolve, run_setup
-from helix_sim.plant import Plant
+#: The revision whose Fig. 6 run issue 12 timed, and the figures it states.
+ISSUE_REVISION = "9107db2"
+ISSUE_REAL_TIME_X = 169.0
+TARGET_REAL_TIME_X = 300.0
 
-REPEATS = 5
-
-
-def _best(function) -> tuple[float, object]:
-    best, result = None, None
-    for _ in range(REPEATS):
-        start = time.perf_counter()
-        result = function()
-        wall = time.perf_counter() - start
-        best = wall if best is None else min(best, wall)
-    return best, result
-
-
-def fixed_period_loop(setup, dt_s: float = 0.01) -> float:
-    """The loop before the event-driven runner; returns the simulated time at HOLD."""
-    case = setup.case
-    mission = Mission(setup.params)
-    plant = Plant(setup.sim, initial_orientation_xyzw=_start_quaternion(case.start_approach))
-    mission.set_goal(Goal(np.array(case.goal_position_m), np.array(case.target_approach)))
-    rows = []
-    for _ in range(int(round(60.0 / dt_s)) + 1):
-        measurement = plant.measure()
-        out = mission.update(plant.time_s, measurement.position_m, measurement.orientation_xyzw)
-        rows.append((plant.time_s, plant.position_m, plant.rotation[:, 0], out.rates_hz))
-        if out.stage in (Stage.HOLD, Stage.FAULT):
-            break
-        plant.step(out.rates_hz, dt_s)
-    return plant.time_s
+# The issue's code in a child process (its packages were helix_control and helix_sim); prints
+# one JSON line with the same keys as headless_against's child.
+_ISSUE_CHILD = """
+import json, sys, time, warnings
+root, repeats = sys.argv[1], int(sys.argv[2])
+sys.path[:0] = [root + "/helix_control", root + "/helix_sim"]
+warnings.simplefilter("ignore")
+from helix_sim.experiments import resolve, run_setup
+run_setup(resolve("fig6"))
+setup = resolve("fig6")
+best = None
+for _ in range(repeats):
+    start = time.process_time()
+    trace, metrics = run_setup(setup)
+    cpu = time.process_time() - start
+    best = cpu if best is None else min(best, cpu)
+keys = ("duration_s", "total_time_s", "final_position_error_m", "final_heading_error_deg")
+print(json.dumps({"cpu_s": best, **{key: metrics[key] for key in keys}}))
+"""
 
 
-def main() -> int:
-    warnings.simplefilter("ignore", DeprecationWarning)
-    print("command: .venv/bin/python bench/headless_speed.py")
-    start = time.perf_counter()
-    run_setup(resolve("fig6"))
-    print(f"first run incl. building the fuzzy surface: {time.perf_counter() - start:.3f} s")
-    none = resolve("fig6", overrides={"estimator": "none"})
-    baseline_wall, simulated = _best(lambda: fixed_period_loop(none))
-    print(
-        f"baseline, fixed 10 ms loop, estimator none: {simulated:.2f} s simulated, "
-        f"{baseline_wall:.3f} s wall -> {simulated / baseline_wall:.0f}x real time"
+def _keep_fastest(kept: dict | None, figures: dict) -> dict:
+    return figures if kept is None or figures["cpu_s"] < kept["cpu_s"] else kept
+
+
+def _mission(figures: dict) -> str:
+    return (
+        f"HOLD at {figures['total_time_s']:.2f} s, {figures['final_position_error_m'] * 1e6:.3f} "
+        f"um, {figures['final_heading_error_deg']:.4f} deg"
     )
-    runs = (
-        ("event-driven, estimator none", none),
-        ("event-driven, estimator kalman (default)", resolve("fig6")),
-        (
-            "event-driven, kalman, 30 Hz / 50 ms camera",
-            resolve("fig6", overrides={"pose_rate_hz": 30, "latency_s": 0.05}),
-        ),
-    )
-    for label, setup in runs:
-        wall, (trace, metrics) = _best(lambda setup=setup: run_setup(setup))
-        simulated = metrics["duration_s"]
-        steps = len(trace.time_s)
-        print(
-            f"{label}: {simulated:.2f} s simulated, {steps} frames, {wall:.3f} s wall -> "
-            f"{simulated / wall:.0f}x real time ({wall / steps * 1e6:.0f} us per frame; "
-            f"{baseline_wall / wall:.2f}x the baseline's speed)"
-        )
 
+
+def _fuzzy_for_scale() -> str:
     from skfuzzy import control as ctrl
 
     from helix_control.fuzzy import FuzzySpec, control_system
@@ -100,11 +81,60 @@ def main() -> int:
         simulation.input["error_rate"] = 0.01
         simulation.compute()
     per_call = (time.perf_counter() - start) / 50
-    print(
+    return (
         f"for scale: skfuzzy.control takes {per_call * 1e3:.1f} ms a call; two per step "
         f"would cap a 100 Hz loop at {0.01 / (2 * per_call):.2f}x real time inside the "
         "fuzzy region"
     )
+
+
+def main(argv=None) -> int:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--rounds", type=int, default=5)
+    parser.add_argument("--repeats", type=int, default=5)
+    args = parser.parse_args(argv)
+    warnings.simplefilter("ignore", DeprecationWarning)
+    print(
+        f"command: .venv/bin/python bench/headless_speed.py --rounds {args.rounds} "
+        f"--repeats {args.repeats}"
+    )
+    from helix_experiments.experiments import resolve, run_setup
+
+    start = time.perf_counter()
+    run_setup(resolve("fig6"))
+    print(f"first run incl. building the fuzzy surface: {time.perf_counter() - start:.3f} s")
+
+    issue: dict | None = None
+    now: dict[str, dict] = {}
+    with worktree(ISSUE_REVISION) as issue_root:
+        for _ in range(args.rounds):
+            figures = run_child(_ISSUE_CHILD, str(issue_root), str(args.repeats))
+            issue = _keep_fastest(issue, figures)
+            for name, figures in measure_checkout(ROOT, args.repeats).items():
+                now[name] = _keep_fastest(now.get(name), figures)
+    assert issue is not None
+    issue_x = issue["duration_s"] / issue["cpu_s"]
+    print(
+        f"the code issue 12 timed ({ISSUE_REVISION}, fixed 10 ms loop, 100 Hz perfect sensor): "
+        f"{_mission(issue)}; {issue['cpu_s'] * 1e3:.1f} ms CPU -> {issue_x:.0f}x real time "
+        f"here (the issue: {ISSUE_REAL_TIME_X:.0f}x)"
+    )
+    for name, figures in now.items():
+        ratio = issue["cpu_s"] / figures["cpu_s"]
+        print(
+            f"this checkout, {name}: {_mission(figures)}; {figures['cpu_s'] * 1e3:.1f} ms CPU "
+            f"-> {figures['duration_s'] / figures['cpu_s']:.0f}x real time here; "
+            f"{ratio:.2f}x the issue's code -> {ratio * ISSUE_REAL_TIME_X:.0f}x on the "
+            "issue's machine"
+        )
+    ratio = issue["cpu_s"] / now["100 Hz, estimator none"]["cpu_s"]
+    needed = TARGET_REAL_TIME_X / ISSUE_REAL_TIME_X
+    verdict = "met" if ratio >= needed else "NOT met"
+    print(
+        f"issue 12: >= {TARGET_REAL_TIME_X:.0f}x asks {needed:.2f}x the speed of the code it "
+        f"timed at {ISSUE_REAL_TIME_X:.0f}x; estimator none runs at {ratio:.2f}x: {verdict}"
+    )
+    print(_fuzzy_for_scale())
     return 0
 
 
