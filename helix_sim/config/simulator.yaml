@@ -65,7 +65,7 @@
     position_noise_m: 0.0
     # pose angle noise std, per axis [rad]; [0, 0.5]
     angle_noise_rad: 0.0
-    # start of a sensor outage [s]; [-1e+09, 1e+09]
+    # start of a sensor outage (wall-clock epoch seconds fit) [s]; [-1e+10, 1e+10]
     outage_start_s: 0.0
     # length of the outage (0 = none; 1e9 = until the parameters change) [s]; [0, 1e+09]
     outage_duration_s: 0.0

@@ -25,7 +25,9 @@ Losses
 ------
 Each captured frame is lost with probability ``frame_drop_probability`` (independently).
 Frames whose stamp lies in ``[outage_start_s, outage_start_s + outage_duration_s)`` are all
-lost (an outage: cable, exposure, tracking lost).
+lost (an outage: cable, exposure, tracking lost). An outage set on a running sensor
+(:meth:`CameraModel.set_params`) also loses the frames of its window still in flight, and is
+refused if it would begin at or before a frame already delivered: that frame is out.
 
 Noise
 -----
@@ -209,6 +211,7 @@ class CameraModel:
         self._grid_index = 0
         self._last_stamp_s = -math.inf
         self._last_release_s = -math.inf
+        self._last_released_stamp_s = -math.inf
         self._in_flight: deque[Frame] = deque()
         self.counts = CameraCounts()
 
@@ -223,9 +226,35 @@ class CameraModel:
         return self._sensor
 
     def set_params(self, params: SensorParams | CameraParams) -> None:
-        """Use ``params`` from the next frame on. Frames in flight, the frame grid and the
-        random streams are kept (the seed of a running sensor does not change)."""
+        """Use ``params`` from the next frame on. The frame grid and the random streams are
+        kept (the seed of a running sensor does not change), and so are the frames in flight,
+        except those stamped inside a newly set outage.
+
+        Raises
+        ------
+        ValueError
+            For a changed outage window (``outage_duration_s`` > 0) that begins at or before
+            the stamp of the newest frame already delivered, unless the window in force covers
+            that frame too (lengthening or shortening an outage that has begun is fine).
+        """
         sensor = _sensor_params(params)
+        newest = self._last_released_stamp_s
+        before = self._sensor
+        window = (sensor.outage_start_s, sensor.outage_duration_s)
+        if (
+            sensor.outage_duration_s > 0.0
+            and window != (before.outage_start_s, before.outage_duration_s)
+            and sensor.outage_start_s <= newest
+            and not before.in_outage(newest)
+        ):
+            raise ValueError(
+                f"an outage from {sensor.outage_start_s:.3f} s for {sensor.outage_duration_s:g} "
+                f"s would begin at or before the newest frame already delivered (stamped "
+                f"{newest:.3f} s): choose a later outage_start_s"
+            )
+        kept = deque(frame for frame in self._in_flight if not sensor.in_outage(frame.stamp_s))
+        self.counts.outage += len(self._in_flight) - len(kept)
+        self._in_flight = kept
         if self._grid_start_s is not None and sensor.pose_rate_hz != self._sensor.pose_rate_hz:
             # The next capture stays where it is; the new period applies from there.
             self._grid_start_s, self._grid_index = self.next_capture_s, 0
@@ -332,5 +361,7 @@ class CameraModel:
         due = []
         while self._in_flight and self._in_flight[0].release_s <= now_s + 1e-12:
             due.append(self._in_flight.popleft())
-        self.counts.released += len(due)
+        if due:
+            self.counts.released += len(due)
+            self._last_released_stamp_s = due[-1].stamp_s
         return due

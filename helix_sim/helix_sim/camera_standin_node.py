@@ -18,7 +18,9 @@ Topics (relative; the node runs in ``/helix`` unless remapped with ``-r __ns:=/o
 Parameters: those of :class:`helix_sim.camera_model.CameraParams` (same names). All can be
 changed at run time (validated first; an invalid change is refused with the reason), e.g.
 an outage from now on for 2 s: ``outage_start_s`` = the node clock's now, ``outage_duration_s``
-= 2.0. ``seed`` is read-only (start-up only).
+= 2.0. A new outage loses the frames of its window still in flight; one that would start at
+or before the stamp of a frame already published is refused (that frame is out: pick a later
+start). ``seed`` is read-only (start-up only).
 
 Times are the node clock's: run it with ``use_sim_time:=true`` next to the simulator, so the
 latency is in simulated time like everything else.
@@ -102,10 +104,10 @@ CAMERA_PARAMETERS: tuple[ParamSpec, ...] = (
         CameraParams,
         "outage_start_s",
         "float",
-        "start of a camera outage, node clock",
+        "start of a camera outage, node clock (wall-clock epoch seconds fit)",
         "s",
-        low=-1e9,
-        high=1e9,
+        low=-1e10,
+        high=1e10,
     ),
     field_spec(
         CameraParams,
@@ -161,12 +163,12 @@ class CameraStandinNode(Node):
         try:
             changes = checked_changes(self._specs, parameters, {})
             params = dataclasses.replace(self._model.params, **changes)
+            self._model.set_params(params)
         except (ValueError, TypeError) as error:
             self.get_logger().warn(
                 f"parameter change refused: {error}", throttle_duration_sec=_LOG_PERIOD_S
             )
             return SetParametersResult(successful=False, reason=str(error))
-        self._model.set_params(params)
         if "outage_start_s" in changes or "outage_duration_s" in changes:
             self.get_logger().info(
                 f"outage set: from {params.outage_start_s:.3f} s for {params.outage_duration_s:g} s"

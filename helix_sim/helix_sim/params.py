@@ -244,7 +244,13 @@ SENSOR_PARAMETERS: tuple[ParamSpec, ...] = (
         high=0.5,
     ),
     field_spec(
-        SensorParams, "outage_start_s", "float", "start of a sensor outage", "s", low=-1e9, high=1e9
+        SensorParams,
+        "outage_start_s",
+        "float",
+        "start of a sensor outage (wall-clock epoch seconds fit)",
+        "s",
+        low=-1e10,
+        high=1e10,
     ),
     field_spec(
         SensorParams,

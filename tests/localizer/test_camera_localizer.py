@@ -185,16 +185,28 @@ def _reset_simulator(node, executor) -> None:
         node.destroy_client(client)
 
 
-def _set_camera(node, executor, **values):
+def _start_outage(node, executor) -> float:
+    """Set an outage of OUTAGE_S starting OUTAGE_LEAD_S after the probe's clock; returns its
+    start [s, sim time]. The stand-in refuses a start at or before a frame it has already
+    published (a loaded stand-in can get the call that late); then try a later start, with
+    twice the lead each time."""
     from rclpy.parameter import Parameter
     from rclpy.parameter_client import AsyncParameterClient
 
     client = AsyncParameterClient(node, "/helix/camera_standin")
     assert client.wait_for_services(timeout_sec=10.0)
-    future = client.set_parameters([Parameter(k, value=v) for k, v in values.items()])
-    assert spin_until(executor, future.done, 10.0)
-    results = future.result().results
-    assert all(r.successful for r in results), [r.reason for r in results]
+    reasons = []
+    for attempt in range(5):
+        start = node.get_clock().now().nanoseconds * 1e-9 + OUTAGE_LEAD_S * 2**attempt
+        values = {"outage_start_s": start, "outage_duration_s": OUTAGE_S}
+        future = client.set_parameters([Parameter(k, value=v) for k, v in values.items()])
+        assert spin_until(executor, future.done, 10.0)
+        results = future.result().results
+        if all(r.successful for r in results):
+            return start
+        reasons += [r.reason for r in results]
+        assert all("choose a later outage_start_s" in r for r in reasons), reasons
+    raise AssertionError(f"the camera refused every outage start: {reasons}")
 
 
 def test_fig6_mission_and_outage_behind_a_camera_like_localizer(ros_context, ros_env, capsys):
@@ -301,10 +313,8 @@ def test_fig6_mission_and_outage_behind_a_camera_like_localizer(ros_context, ros
             )
 
             # -- a camera outage -------------------------------------------------------------
-            # Starts a little later in sim time, so the camera has the parameters by then.
-            outage_start = node.get_clock().now().nanoseconds * 1e-9 + OUTAGE_LEAD_S
             frames_before, states_before = len(recorder.frames), len(recorder.states)
-            _set_camera(node, executor, outage_start_s=outage_start, outage_duration_s=OUTAGE_S)
+            outage_start = _start_outage(node, executor)
             assert spin_until(
                 executor,
                 lambda: (

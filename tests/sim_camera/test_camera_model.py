@@ -100,6 +100,48 @@ def test_outage_set_while_running_and_unbounded():
     assert max(delivered) < 1.0 and max(delivered) > 0.9
 
 
+def test_an_outage_set_late_loses_its_frames_in_flight_and_none_can_start_before_a_delivery():
+    """The frames of a newly set window that are still in flight are lost with it; a window
+    that would begin at or before a frame already delivered is refused (that frame is out)."""
+    model = CameraModel(CameraParams(drop_probability=0.0, latency_min_s=0.04, latency_max_s=0.05))
+    delivered = []
+    for k in range(500):
+        t = k * TRUTH_DT_S
+        model.offer(t, (0, 0, 0), IDENTITY)
+        delivered.extend(f.stamp_s for f in model.pop_due(t))
+    assert model.in_flight >= 1, "at 30 Hz with 40-50 ms of latency a frame is in flight"
+    newest = delivered[-1]
+    with pytest.raises(
+        ValueError, match=r"would begin at or before the newest frame already delivered"
+    ):
+        model.set_params(model.params.replace(outage_start_s=newest, outage_duration_s=1.0))
+    assert model.params.outage_duration_s == 0.0, "a refused change changes nothing"
+    start = newest + 1e-6  # after the newest delivery, before the frames in flight
+    in_window = model.in_flight
+    model.set_params(model.params.replace(outage_start_s=start, outage_duration_s=1.0))
+    assert model.in_flight == 0 and model.counts.outage == in_window
+
+    def run_until(t_end_s):
+        for k in range(round(model.next_capture_s / TRUTH_DT_S), round(t_end_s / TRUTH_DT_S)):
+            t = k * TRUTH_DT_S
+            model.offer(t, (0, 0, 0), IDENTITY)
+            delivered.extend(f.stamp_s for f in model.pop_due(t))
+
+    run_until(start + 0.5)
+    # Lengthening the window that has begun: accepted.
+    model.set_params(model.params.replace(outage_duration_s=2.0))
+    assert model.params.outage_duration_s == 2.0
+    run_until(start + 3.0)
+    stamps = np.array(delivered)
+    assert not np.any((stamps >= start) & (stamps < start + 2.0))
+    assert np.any(stamps >= start + 2.0), "frames come back after the window"
+    # Two steps as in docs/localizer.md, a start whose time has passed, then a length: the
+    # second step is refused, since frames after that start are out.
+    model.set_params(model.params.replace(outage_duration_s=0.0, outage_start_s=start + 2.5))
+    with pytest.raises(ValueError, match="choose a later outage_start_s"):
+        model.set_params(model.params.replace(outage_duration_s=1.5))
+
+
 def test_noise_statistics():
     params = CameraParams(
         position_noise_m=2e-6, angle_noise_rad=0.002, drop_probability=0.0, seed=11
