@@ -776,6 +776,13 @@ class Mission:
             self._loop_params = scaled_gains(self._params, scale)
             self._law = build_law(self._loop_params)
 
+    @property
+    def filtered_pose(self) -> tuple | None:
+        """With the estimator: the filtered pose at the newest stamp, ``(position_m,
+        orientation_xyzw, angle_std_rad)`` (float tuples; the std per body axis [rad]), which
+        the HOLD check uses; None without the estimator or before the first pose."""
+        return self._seen_pose
+
     def _approach_seen_within(self, angle_tolerance_rad: float) -> bool:
         """With the estimator: was the approach within ``angle_tolerance_rad`` already at the
         newest stamp, by the filtered (not predicted) pose, with ``hold_confidence_sigmas``
