@@ -39,23 +39,26 @@ CASES = {
 
 # Run in a child process with the checkout's packages first on sys.path; prints one JSON line.
 _CHILD = """
-import hashlib, json, sys, time, warnings
+import hashlib, importlib, json, sys, time, warnings
 from pathlib import Path
-root, repeats, cases = Path(sys.argv[1]), int(sys.argv[2]), json.loads(sys.argv[3])
+root, module, repeats = Path(sys.argv[1]), sys.argv[2], int(sys.argv[3])
+cases = json.loads(sys.argv[4])
 sys.path[:0] = [str(p) for p in sorted(root.glob("helix_*")) if (p / "setup.py").is_file()]
 warnings.simplefilter("ignore")
-from helix_experiments.experiments import resolve, run_setup
+experiments = importlib.import_module(module)
+resolve, run_setup = experiments.resolve, experiments.run_setup
 run_setup(resolve("fig6"))
 out = {}
 for name, overrides in cases.items():
-    setup = resolve("fig6", overrides=overrides)
+    setup = resolve("fig6", overrides=overrides) if overrides else resolve("fig6")
     best = None
     for _ in range(repeats):
         start = time.process_time()
         trace, metrics = run_setup(setup)
         cpu = time.process_time() - start
         best = cpu if best is None else min(best, cpu)
-    rows = [trace.time_s, [list(map(float, p)) for p in trace.position_m], trace.rates_hz]
+    vectors = (trace.position_m, trace.rates_hz)
+    rows = [trace.time_s, *([list(map(float, v)) for v in column] for column in vectors)]
     digest = hashlib.sha1(json.dumps(rows, default=float).encode()).hexdigest()[:12]
     keys = ("duration_s", "total_time_s", "final_position_error_m", "final_heading_error_deg")
     out[name] = {"cpu_s": best, "digest": digest, **{key: metrics[key] for key in keys}}
@@ -63,10 +66,16 @@ print(json.dumps(out))
 """
 
 
-def measure_checkout(root: Path, repeats: int) -> dict[str, dict]:
-    """Per case of :data:`CASES`: the best CPU time of ``repeats`` Fig. 6 runs of the
-    checkout at ``root`` (``cpu_s``), its trace's digest and metrics."""
-    return run_child(_CHILD, str(root), str(repeats), json.dumps(CASES))
+def measure_checkout(
+    root: Path,
+    repeats: int,
+    cases: dict[str, dict] = CASES,
+    module: str = "helix_experiments.experiments",
+) -> dict[str, dict]:
+    """Per case (name -> ``--param`` overrides of Fig. 6; ``{}``: none): the best CPU time of
+    ``repeats`` Fig. 6 runs of the checkout at ``root`` (``cpu_s``), its trace's digest and
+    metrics. ``module``: where that checkout keeps ``resolve`` and ``run_setup``."""
+    return run_child(_CHILD, str(root), module, str(repeats), json.dumps(cases))
 
 
 def main(argv=None) -> int:

@@ -27,33 +27,15 @@ import time
 import warnings
 
 import source_paths  # noqa: F401  (the helix sources on sys.path)
-from checkout import ROOT, run_child, worktree
+from checkout import ROOT, worktree
 from headless_against import measure_checkout
 
-#: The revision whose Fig. 6 run issue 12 timed, and the figures it states.
+#: The revision whose Fig. 6 run issue 12 timed (its cores were in helix_sim), and the figures
+#: the issue states.
 ISSUE_REVISION = "9107db2"
+ISSUE_MODULE = "helix_sim.experiments"
 ISSUE_REAL_TIME_X = 169.0
 TARGET_REAL_TIME_X = 300.0
-
-# The issue's code in a child process (its packages were helix_control and helix_sim); prints
-# one JSON line with the same keys as headless_against's child.
-_ISSUE_CHILD = """
-import json, sys, time, warnings
-root, repeats = sys.argv[1], int(sys.argv[2])
-sys.path[:0] = [root + "/helix_control", root + "/helix_sim"]
-warnings.simplefilter("ignore")
-from helix_sim.experiments import resolve, run_setup
-run_setup(resolve("fig6"))
-setup = resolve("fig6")
-best = None
-for _ in range(repeats):
-    start = time.process_time()
-    trace, metrics = run_setup(setup)
-    cpu = time.process_time() - start
-    best = cpu if best is None else min(best, cpu)
-keys = ("duration_s", "total_time_s", "final_position_error_m", "final_heading_error_deg")
-print(json.dumps({"cpu_s": best, **{key: metrics[key] for key in keys}}))
-"""
 
 
 def _keep_fastest(kept: dict | None, figures: dict) -> dict:
@@ -108,7 +90,7 @@ def main(argv=None) -> int:
     now: dict[str, dict] = {}
     with worktree(ISSUE_REVISION) as issue_root:
         for _ in range(args.rounds):
-            figures = run_child(_ISSUE_CHILD, str(issue_root), str(args.repeats))
+            [figures] = measure_checkout(issue_root, args.repeats, {"": {}}, ISSUE_MODULE).values()
             issue = _keep_fastest(issue, figures)
             for name, figures in measure_checkout(ROOT, args.repeats).items():
                 now[name] = _keep_fastest(now.get(name), figures)
