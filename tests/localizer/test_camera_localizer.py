@@ -185,11 +185,11 @@ def _reset_simulator(node, executor) -> None:
         node.destroy_client(client)
 
 
-def _start_outage(node, executor) -> float:
+def _start_outage(node, executor) -> tuple[float, int]:
     """Set an outage of OUTAGE_S starting OUTAGE_LEAD_S after the probe's clock; returns its
-    start [s, sim time]. The stand-in refuses a start at or before a frame it has already
-    published (a loaded stand-in can get the call that late); then try a later start, with
-    twice the lead each time."""
+    start [s, sim time] and how many calls it took. The stand-in refuses a start at or before
+    a frame it has already published (a loaded stand-in can get the call that late); then try
+    a later start, with twice the lead each time."""
     from rclpy.parameter import Parameter
     from rclpy.parameter_client import AsyncParameterClient
 
@@ -203,7 +203,7 @@ def _start_outage(node, executor) -> float:
         assert spin_until(executor, future.done, 10.0)
         results = future.result().results
         if all(r.successful for r in results):
-            return start
+            return start, attempt + 1
         reasons += [r.reason for r in results]
         assert all("choose a later outage_start_s" in r for r in reasons), reasons
     raise AssertionError(f"the camera refused every outage start: {reasons}")
@@ -314,7 +314,7 @@ def test_fig6_mission_and_outage_behind_a_camera_like_localizer(ros_context, ros
 
             # -- a camera outage -------------------------------------------------------------
             frames_before, states_before = len(recorder.frames), len(recorder.states)
-            outage_start = _start_outage(node, executor)
+            outage_start, calls = _start_outage(node, executor)
             assert spin_until(
                 executor,
                 lambda: (
@@ -338,7 +338,8 @@ def test_fig6_mission_and_outage_behind_a_camera_like_localizer(ros_context, ros
             reaction_s = _stamp(fault) - last_receipt
             since_stamp_s = _stamp(fault) - _stamp(last_frame)
             report.append(
-                f"outage: last frame (stamped {_stamp(last_frame):.3f} s) received at "
+                f"outage (set in {calls} call(s)): last frame (stamped "
+                f"{_stamp(last_frame):.3f} s) received at "
                 f"{last_receipt:.3f} s, FAULT '{fault.fault_reason}' at "
                 f"{_stamp(fault):.3f} s: {reaction_s:.3f} s after the receipt, "
                 f"{since_stamp_s:.3f} s after the stamp (pose_timeout_s "
