@@ -2,7 +2,7 @@
 
 Four OS processes, the installed executables, in /helix on the test's own domain, sim time:
 
-- ``simulator`` with its sensor model off, so its ``pose`` is the truth, in real time;
+- ``simulator`` with its sensor model off, so its ``pose`` is the truth, at half real time;
 - ``camera_standin`` watching that truth (``-r pose_truth:=pose``) and publishing
   ``camera/pose`` at 30 Hz with 2 um / 2 mrad noise, 20-50 ms latency (sim time) and 5 %
   dropped frames;
@@ -32,9 +32,11 @@ from support.ros import spin_until
 
 pytestmark = [pytest.mark.ros, pytest.mark.graph]
 
-# Real time: the watchdog (0.25 s of sim time) must not trip on a CPU stall of a loaded
-# 2-core machine, which at 2x real time it did (0.28 s without a frame mid-mission).
-REAL_TIME_FACTOR = 1.0
+# Half real time: the watchdog (sim time) must not trip on a CPU stall of a loaded 2-core
+# machine. At 2x real time it did (0.28 s without a frame mid-mission); at 1x, beside two busy
+# loops, once in 11 runs (0.55 s of sim time without a good pose in mission 1). At 0.5x a
+# stall of 1 s of wall time is 0.5 s of sim time.
+REAL_TIME_FACTOR = 0.5
 # The simulator's tick at 250 Hz (no 1 kHz /clock: less load on every sim-time node). The
 # camera's releases and the watchdog move in /clock steps (at most 10 ms of sim time), so the
 # latency seen is 20-60 ms.
