@@ -206,7 +206,8 @@ def _start_outage(node, executor) -> tuple[float, int]:
         results = future.result().results
         if all(r.successful for r in results):
             return start, attempt + 1
-        reasons += [r.reason for r in results]
+        # The service sets the two one after the other: the start passes, the window may not.
+        reasons += [r.reason for r in results if not r.successful]
         assert all("choose a later outage_start_s" in r for r in reasons), reasons
     raise AssertionError(f"the camera refused every outage start: {reasons}")
 
