@@ -34,7 +34,7 @@ pytestmark = [pytest.mark.ros, pytest.mark.graph]
 
 # Half real time: the watchdog (sim time) must not trip on a CPU stall of a loaded 2-core
 # machine. At 2x real time it did (0.28 s without a frame mid-mission); at 1x, beside two busy
-# loops, once in 11 runs (0.55 s of sim time without a good pose in mission 1). At 0.5x a
+# loops, in 1 of 14 runs (0.55 s of sim time without a good pose in mission 1). At 0.5x a
 # stall of 1 s of wall time is 0.5 s of sim time.
 REAL_TIME_FACTOR = 0.5
 # The simulator's tick at 250 Hz (no 1 kHz /clock: less load on every sim-time node). The
