@@ -78,6 +78,11 @@ def measure_checkout(
     return run_child(_CHILD, str(root), module, str(repeats), json.dumps(cases))
 
 
+def keep_fastest(kept: dict | None, figures: dict) -> dict:
+    """Of two measurements of one case (``kept`` may be None), the one with less CPU time."""
+    return figures if kept is None or figures["cpu_s"] < kept["cpu_s"] else kept
+
+
 def main(argv=None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("rev", help="the older revision (any git revision)")
@@ -93,9 +98,7 @@ def main(argv=None) -> int:
         for _ in range(args.rounds):
             for label, root in (("old", old_root), ("new", ROOT)):
                 for name, figures in measure_checkout(root, args.repeats).items():
-                    kept = best[label].get(name)
-                    if kept is None or figures["cpu_s"] < kept["cpu_s"]:
-                        best[label][name] = figures
+                    best[label][name] = keep_fastest(best[label].get(name), figures)
     for name in CASES:
         old, new = best["old"][name], best["new"][name]
         same = "same trace" if old["digest"] == new["digest"] else "TRACES DIFFER"

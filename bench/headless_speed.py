@@ -28,7 +28,7 @@ import warnings
 
 import source_paths  # noqa: F401  (the helix sources on sys.path)
 from checkout import ROOT, worktree
-from headless_against import measure_checkout
+from headless_against import keep_fastest, measure_checkout
 
 #: The revision whose Fig. 6 run issue 12 timed (its cores were in helix_sim), and the figures
 #: the issue states.
@@ -36,10 +36,6 @@ ISSUE_REVISION = "9107db2"
 ISSUE_MODULE = "helix_sim.experiments"
 ISSUE_REAL_TIME_X = 169.0
 TARGET_REAL_TIME_X = 300.0
-
-
-def _keep_fastest(kept: dict | None, figures: dict) -> dict:
-    return figures if kept is None or figures["cpu_s"] < kept["cpu_s"] else kept
 
 
 def _mission(figures: dict) -> str:
@@ -91,9 +87,9 @@ def main(argv=None) -> int:
     with worktree(ISSUE_REVISION) as issue_root:
         for _ in range(args.rounds):
             [figures] = measure_checkout(issue_root, args.repeats, {"": {}}, ISSUE_MODULE).values()
-            issue = _keep_fastest(issue, figures)
+            issue = keep_fastest(issue, figures)
             for name, figures in measure_checkout(ROOT, args.repeats).items():
-                now[name] = _keep_fastest(now.get(name), figures)
+                now[name] = keep_fastest(now.get(name), figures)
     assert issue is not None
     issue_x = issue["duration_s"] / issue["cpu_s"]
     print(

@@ -16,7 +16,7 @@ the frame's stamp, the measured one, and the mission's filtered one with its std
   std ``sigma`` (for a consistent filter that ratio is Rayleigh-distributed: median 1.18,
   90th percentile 2.15);
 - ``n_yz``: the mean frame noise about body y and z over the last ``--window-s`` [mrad]; the
-  per-axis std of such a mean is ``2 mrad / sqrt(frames)``, printed beside it.
+  per-axis std of such a mean is ``angle_noise_rad / sqrt(frames)``, printed beside it.
 
 A miss with ``n_yz`` of about twice that std or more followed a run of like-signed frame
 noise (the filter averaged it, as it should); one with a small ``n_yz`` and a large
@@ -45,7 +45,6 @@ from helix_experiments.sweep_spec import Run
 from helix_sim.plant import Plant
 
 APPROACH_LIMIT_DEG = 0.1
-ANGLE_NOISE_RAD = 0.002
 
 
 class _TruthRecorder:
@@ -74,7 +73,9 @@ class _TruthRecorder:
 class _RecordingController(MissionController):
     """The map's mission controller, keeping (stamp, measured, filtered pose) per frame."""
 
-    frames: list
+    def __init__(self, params, goal):
+        super().__init__(params, goal)
+        self.frames: list[tuple] = []
 
     def update(self, stamp_s, position, orientation, now_s):
         step = super().update(stamp_s, position, orientation, now_s)
@@ -89,12 +90,12 @@ def _body_residual(q_from, q_to) -> np.ndarray:
 
 def at_hold(run: Run, window_s: float) -> dict:
     """One map run, instrumented; its figures at the end (HOLD, or the time limit)."""
-    setup = resolve(run.case, run.law, run.mode, run.override_dict())
+    overrides = run.override_dict()
+    setup = resolve(run.case, run.law, run.mode, overrides)
     case = setup.case
     plant = Plant(setup.sim, initial_orientation_xyzw=_start_quaternion(case.start_approach))
     goal = Goal(np.array(case.goal_position_m), np.array(case.target_approach))
     controller = _RecordingController(setup.params, goal)
-    controller.frames = []
     sensor = _TruthRecorder(plant.sensor)
     duration = case.duration_s if run.duration_s is None else run.duration_s
     trace = run_closed_loop(plant, controller, duration, sensor=sensor)
@@ -103,8 +104,7 @@ def at_hold(run: Run, window_s: float) -> dict:
     )
     stamp_s, _, (_, filtered, std_rad) = controller.frames[-1]
     error = _body_residual(sensor.truth[stamp_s], filtered)
-    rate_hz = float(dict(run.overrides)["pose_rate_hz"])
-    count = max(3, round(window_s * rate_hz))
+    count = max(3, round(window_s * float(overrides["pose_rate_hz"])))
     noise = np.mean(
         [
             _body_residual(sensor.truth[t], measured)
@@ -119,7 +119,7 @@ def at_hold(run: Run, window_s: float) -> dict:
         "e_yz_mrad": float(np.hypot(error[1], error[2]) * 1e3),
         "sigma_mrad": std_rad * 1e3,
         "n_yz_mrad": float(np.hypot(noise[1], noise[2]) * 1e3),
-        "mean_std_mrad": ANGLE_NOISE_RAD / math.sqrt(count) * 1e3,
+        "mean_std_mrad": float(overrides["angle_noise_rad"]) / math.sqrt(count) * 1e3,
     }
 
 
@@ -129,7 +129,7 @@ def main(argv=None) -> int:
     parser.add_argument("--jobs", type=int, default=2)
     parser.add_argument("--window-s", type=float, default=0.3)
     args = parser.parse_args(argv)
-    runs = [run for run in map_runs("kalman", args.seeds) if dict(run.overrides)["angle_noise_rad"]]
+    runs = [run for run in map_runs("kalman", args.seeds) if run.override_dict()["angle_noise_rad"]]
     print(
         f"command: python bench/hold_misses.py --seeds {args.seeds} --window-s {args.window_s}; "
         f"{len(runs)} noisy runs"
