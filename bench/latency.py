@@ -1,24 +1,27 @@
 """Latency of the controller across processes: pose published -> flagella_rates received.
 
     source env.sh
-    python bench/latency.py [--rates 100 500] [--duration 10] [--domain-id N]
+    python bench/latency.py [--rates 100 500] [--duration 10] [--rounds 4] [--domain-id N]
 
-Two subjects, one after the other in the same run: a plain rclpy relay
+Two subjects, alive side by side, each on a domain of its own: a plain rclpy relay
 (``bench/plain_relay.py``: the stock executor, message objects, no control work; the floor
 of any Python node on this machine at this moment) and the controller (the installed
-executable, shipped parameters, wall clock). This process publishes poses at each rate from a
-pacing thread and receives ``flagella_rates`` and ``controller_state``, which carries the
-pose's stamp: the rates received just before a state are that pose's answer (both subjects
-publish them first). Latency is taken at the DDS receipt of the rates in this process
-(``MessageInfo.received_timestamp``, the system clock, as the publish time) and, in its own
-column, at this process's callback, which adds this process's executor. The pose keeps the
-controller in ORIENT under the fuzzy-PI stage of the proposed law (the costliest step).
-Poses a subject could not keep up with are dropped by its keep-last queue, not queued:
-"answered" counts them. Prints, per subject and rate: median, 99th percentile and maximum
-of the latency, the subject's CPU time per pose (from /proc), and a backlog check (answers ==
-poses, and the latency of the last fifth of the run against the first); then the
-controller's figures as ratios to the relay's. Target on loopback: median < 1 ms, p99 < 5 ms.
-Not a test.
+executable, shipped parameters, wall clock). The machine's speed drifts within minutes, so
+the subjects are measured in turn: ``--rounds`` rounds, each of one segment per rate and
+subject (``duration / rounds`` seconds after a warm-up), the order alternating from round to
+round (relay first, then controller first, ...). This process publishes poses at each rate
+from a pacing thread and receives ``flagella_rates`` and ``controller_state``, which carries
+the pose's stamp: the rates received just before a state are that pose's answer (both
+subjects publish them first). Latency is taken at the DDS receipt of the rates in this
+process (``MessageInfo.received_timestamp``, the system clock, as the publish time) and, in
+its own column, at this process's callback, which adds this process's executor. The pose
+keeps the controller in ORIENT under the fuzzy-PI stage of the proposed law (the costliest
+step). Poses a subject could not keep up with are dropped by its keep-last queue, not queued:
+"answered" counts them. Prints, per subject and rate over all rounds: median, 99th
+percentile and maximum of the latency, the subject's CPU time per pose (from /proc), and a
+backlog check (answers == poses, and the latency of the last fifth of the answers against
+the first); then the controller's figures as ratios to the relay's, with the range of the
+per-round median ratios. Target on loopback: median < 1 ms, p99 < 5 ms. Not a test.
 """
 
 from __future__ import annotations
@@ -47,7 +50,9 @@ def _percentile(values, q):
     return values[min(len(values) - 1, int(math.ceil(q / 100 * len(values))) - 1)]
 
 
-def measure(rate_hz: float, duration_s: float, controller_pid: int, context):
+def measure(rate_hz: float, duration_s: float, subject_pid: int, context) -> dict:
+    """One segment: poses at ``rate_hz`` for ``duration_s`` after a warm-up; the raw figures
+    (latencies [s] in arrival order, the subject's CPU time [s], the poses counted)."""
     import numpy as np
     from geometry_msgs.msg import PoseStamped
     from rclpy.executors import SingleThreadedExecutor
@@ -129,7 +134,7 @@ def measure(rate_hz: float, duration_s: float, controller_pid: int, context):
                     rates_latency.clear()
                     rates_callback_latency.clear()
                     state_latency.clear()
-                cpu["start"] = _cpu_s(controller_pid)
+                cpu["start"] = _cpu_s(subject_pid)
             msg = PoseStamped()
             msg.header.frame_id = "world"
             t_wall = time.time()
@@ -143,7 +148,7 @@ def measure(rate_hz: float, duration_s: float, controller_pid: int, context):
             delay = next_t - time.perf_counter()
             if delay > 0:
                 time.sleep(delay)
-        cpu["end"] = _cpu_s(controller_pid)
+        cpu["end"] = _cpu_s(subject_pid)
 
     thread = threading.Thread(target=publish_loop, daemon=True)
     thread.start()
@@ -152,49 +157,96 @@ def measure(rate_hz: float, duration_s: float, controller_pid: int, context):
     stop.set()
     node.destroy_node()
     executor.shutdown()
-    measured = total - warmup
-    received = len(rates_latency)
-    fifth = max(1, received // 5)
-    first = sorted(rates_latency[:fifth])[fifth // 2] if received else math.nan
-    last = sorted(rates_latency[-fifth:])[fifth // 2] if received else math.nan
     return {
-        "rate_hz": rate_hz,
-        "poses": measured,
-        "rates_received": received,
-        "states_matched": len(state_latency),
-        "median_ms": 1e3 * _percentile(rates_latency, 50),
-        "p99_ms": 1e3 * _percentile(rates_latency, 99),
-        "max_ms": 1e3 * max(rates_latency),
-        "callback_median_ms": 1e3 * _percentile(rates_callback_latency, 50),
-        "callback_p99_ms": 1e3 * _percentile(rates_callback_latency, 99),
-        "state_median_ms": 1e3 * _percentile(state_latency, 50),
-        "state_p99_ms": 1e3 * _percentile(state_latency, 99),
-        "cpu_per_pose_ms": 1e3 * (cpu["end"] - cpu["start"]) / measured,
-        "first_fifth_median_ms": 1e3 * first,
-        "last_fifth_median_ms": 1e3 * last,
+        "poses": total - warmup,
+        "rates": rates_latency,
+        "callback": rates_callback_latency,
+        "state": state_latency,
+        "cpu_s": cpu["end"] - cpu["start"],
     }
 
 
-def _run_subject(command, options):
-    """Start ``command``, measure every rate against it (in a context of its own), stop it;
-    the results per rate."""
-    import signal
+def summarize(rate_hz: float, segments: list[dict]) -> dict:
+    """The figures of one subject at one rate over its segments (times in ms)."""
+    rates = [value for segment in segments for value in segment["rates"]]
+    callback = [value for segment in segments for value in segment["callback"]]
+    state = [value for segment in segments for value in segment["state"]]
+    poses = sum(segment["poses"] for segment in segments)
+    received = len(rates)
+    fifth = max(1, received // 5)
+    first = sorted(rates[:fifth])[fifth // 2] if received else math.nan
+    last = sorted(rates[-fifth:])[fifth // 2] if received else math.nan
+    return {
+        "rate_hz": rate_hz,
+        "poses": poses,
+        "rates_received": received,
+        "states_matched": len(state),
+        "median_ms": 1e3 * _percentile(rates, 50),
+        "p99_ms": 1e3 * _percentile(rates, 99),
+        "max_ms": 1e3 * max(rates),
+        "callback_median_ms": 1e3 * _percentile(callback, 50),
+        "callback_p99_ms": 1e3 * _percentile(callback, 99),
+        "state_median_ms": 1e3 * _percentile(state, 50),
+        "state_p99_ms": 1e3 * _percentile(state, 99),
+        "cpu_per_pose_ms": 1e3 * sum(segment["cpu_s"] for segment in segments) / poses,
+        "first_fifth_median_ms": 1e3 * first,
+        "last_fifth_median_ms": 1e3 * last,
+        "segment_medians_ms": [1e3 * _percentile(segment["rates"], 50) for segment in segments],
+    }
 
-    import rclpy
 
-    process = subprocess.Popen(command, env=dict(os.environ, PYTHONUNBUFFERED="1"))
-    context = rclpy.Context()
-    rclpy.init(context=context, domain_id=options.domain_id)
-    try:
-        return [measure(rate, options.duration, process.pid, context) for rate in options.rates]
-    finally:
-        rclpy.try_shutdown(context=context)
-        process.send_signal(signal.SIGINT)
+class Subject:
+    """A subject process on a domain of its own, and this process's context on that domain."""
+
+    def __init__(self, command, domain_id: int):
+        import rclpy
+
+        self.process = subprocess.Popen(
+            command,
+            env=dict(os.environ, PYTHONUNBUFFERED="1", ROS_DOMAIN_ID=str(domain_id)),
+        )
+        self.context = rclpy.Context()
+        rclpy.init(context=self.context, domain_id=domain_id)
+
+    def close(self) -> None:
+        """Shut the context down and stop the process (SIGINT, then kill after 5 s)."""
+        import signal
+
+        import rclpy
+
+        rclpy.try_shutdown(context=self.context)
+        self.process.send_signal(signal.SIGINT)
         try:
-            process.wait(timeout=5)
+            self.process.wait(timeout=5)
         except subprocess.TimeoutExpired:
-            process.kill()
-            process.wait()
+            self.process.kill()
+            self.process.wait()
+
+
+def measure_in_rounds(commands: dict, options) -> dict:
+    """Every subject started, then measured in turn (order alternating per round); the
+    summary per subject and rate."""
+    names = list(commands)
+    subjects: dict[str, Subject] = {}
+    segments: dict[tuple, list] = {(name, rate): [] for name in names for rate in options.rates}
+    segment_s = options.duration / options.rounds
+    try:
+        for offset, name in enumerate(names):
+            subjects[name] = Subject(commands[name], options.domain_id + offset)
+        for round_index in range(options.rounds):
+            order = names if round_index % 2 == 0 else names[::-1]
+            for rate in options.rates:
+                for name in order:
+                    subject = subjects[name]
+                    segments[name, rate].append(
+                        measure(rate, segment_s, subject.process.pid, subject.context)
+                    )
+    finally:
+        for subject in subjects.values():
+            subject.close()
+    return {
+        name: [summarize(rate, segments[name, rate]) for rate in options.rates] for name in names
+    }
 
 
 def main(argv=None) -> int:
@@ -210,17 +262,24 @@ def main(argv=None) -> int:
         "--duration",
         type=float,
         default=10.0,
-        help="seconds of measurement per rate and subject (default 10)",
+        help="seconds of measurement per rate and subject, over all rounds (default 10)",
+    )
+    parser.add_argument(
+        "--rounds",
+        type=int,
+        default=4,
+        help="rounds of measurement, the subjects in turn, order alternating (default 4)",
     )
     parser.add_argument(
         "--domain-id",
         type=int,
-        default=150 + os.getpid() % 80,
-        help="ROS_DOMAIN_ID (default: 150-229, from the PID, so runs on one "
-        "machine do not hear each other)",
+        default=150 + 2 * (os.getpid() % 40),
+        help="ROS_DOMAIN_ID of the relay; the controller's is the next one (default: an even "
+        "id in 150-228, from the PID, so runs on one machine do not hear each other)",
     )
     options = parser.parse_args(argv)
-    os.environ["ROS_DOMAIN_ID"] = str(options.domain_id)
+    if options.rounds < 1 or options.duration <= 0.0:
+        parser.error("--rounds must be >= 1 and --duration > 0")
 
     import signal
 
@@ -242,19 +301,20 @@ def main(argv=None) -> int:
             "--params-file",
             str(config),
             "-p",
-            "pose_timeout_s:=5.0",
+            "pose_timeout_s:=60.0",  # no stale-pose FAULT while the relay is measured
             "-p",
             "wall_pose_timeout_s:=0.0",
             "--log-level",
             "warn",
         ],
     }
-    results = {name: _run_subject(command, options) for name, command in subjects.items()}
+    results = measure_in_rounds(subjects, options)
     print(
         f"pose -> flagella_rates across processes (loopback, Fast DDS "
         f"{os.environ.get('RMW_FASTRTPS_PUBLICATION_MODE', 'default')} publication, "
         f"{os.cpu_count()} cores, load {os.getloadavg()[0]:.2f}), {options.duration:g} s per "
-        "rate; latency to the DDS receipt in this process, and to its callback"
+        f"rate and subject in {options.rounds} rounds, in turn; latency to the DDS receipt in "
+        "this process, and to its callback"
     )
     print(
         "| subject | pose rate | poses | answered | median | p99 | max | callback p50/p99 | "
@@ -277,9 +337,13 @@ def main(argv=None) -> int:
             )
     baseline, controller = results["plain rclpy relay"], results["controller"]
     for base, ours in zip(baseline, controller):
+        round_ratios = [
+            a / b for a, b in zip(ours["segment_medians_ms"], base["segment_medians_ms"])
+        ]
         print(
             f"{ours['rate_hz']:g} Hz: controller / plain relay = "
-            f"{ours['median_ms'] / base['median_ms']:.2f} (median), "
+            f"{ours['median_ms'] / base['median_ms']:.2f} (median; per round "
+            f"{min(round_ratios):.2f}-{max(round_ratios):.2f}), "
             f"{ours['p99_ms'] / base['p99_ms']:.2f} (p99), "
             f"{ours['cpu_per_pose_ms'] / base['cpu_per_pose_ms']:.2f} (CPU per pose)"
         )
