@@ -191,7 +191,10 @@ def summarize(rate_hz: float, segments: list[dict]) -> dict:
         "cpu_per_pose_ms": 1e3 * sum(segment["cpu_s"] for segment in segments) / poses,
         "first_fifth_median_ms": 1e3 * first,
         "last_fifth_median_ms": 1e3 * last,
-        "segment_medians_ms": [1e3 * _percentile(segment["rates"], 50) for segment in segments],
+        "segment_medians_ms": [
+            1e3 * _percentile(segment["rates"], 50) if segment["rates"] else math.nan
+            for segment in segments
+        ],
     }
 
 
@@ -206,7 +209,12 @@ class Subject:
             env=dict(os.environ, PYTHONUNBUFFERED="1", ROS_DOMAIN_ID=str(domain_id)),
         )
         self.context = rclpy.Context()
-        rclpy.init(context=self.context, domain_id=domain_id)
+        try:
+            rclpy.init(context=self.context, domain_id=domain_id)
+        except BaseException:
+            self.process.kill()
+            self.process.wait()
+            raise
 
     def close(self) -> None:
         """Shut the context down and stop the process (SIGINT, then kill after 5 s)."""

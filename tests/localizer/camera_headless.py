@@ -2,9 +2,9 @@
 (:func:`helix_experiments.closed_loop.run_closed_loop`) with the stand-in's sensor
 (:class:`helix_sim.camera_model.CameraModel` of a :class:`CameraParams`) plugged in.
 
-What ``test_camera_headless.py`` checks, and the figures of the localizer guide (the
-stand-in's default camera, seeds 0..N-1: how many missions end beyond issue 13's 10 um and
-0.1 deg, the graph test's bounds of ``test_camera_localizer.py`` checked on many more runs):
+What ``test_camera_headless.py`` checks, and the figures of the localizer guide: the
+stand-in's default camera, seeds 0..N-1, and how many missions end beyond issue 13's 10 um
+and 0.1 deg (what ``test_camera_localizer.py`` would meet if it asserted 0.1 deg):
 
     python tests/localizer/camera_headless.py [--seeds 10] [--jobs 1]
 """

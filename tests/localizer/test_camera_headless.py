@@ -10,13 +10,13 @@ from __future__ import annotations
 import math
 
 import pytest
-from camera_headless import run_mission
+from camera_headless import ISSUE_APPROACH_DEG, ISSUE_POSITION_M, run_mission
 
 from helix_sim.camera_model import CameraParams
 
 # TRUE errors once HOLD has lasted 1 s (issue 13: 10 um, 0.1 deg).
-POSITION_TOLERANCE_M = 10e-6
-APPROACH_TOLERANCE_RAD = math.radians(0.1)
+POSITION_TOLERANCE_M = ISSUE_POSITION_M
+APPROACH_TOLERANCE_RAD = math.radians(ISSUE_APPROACH_DEG)
 
 
 @pytest.mark.parametrize("seed", [0, 1, 2])
