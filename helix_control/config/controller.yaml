@@ -71,6 +71,14 @@
     hold_gain_hz_per_m: 500000.0
     # with the estimator: HOLD once the filtered approach error plus this many std of its estimate is within the tolerance; [0, 10]
     hold_confidence_sigmas: 0.4
+    # with the estimator: HOLD once that check has passed on this many frames in a row (one frame's noise must not open the door); [1, 1000]
+    hold_confirm_frames: 3
+    # with the estimator, steer mode: SWIM also steers on the helix errors integrated over this time, so a steady turn (a disturbance, a weak helix) does not hold the heading off the goal (0 = off) [s]; [0, 100]
+    steer_integral_time_s: 1.0
+    # with the estimator: the SWIM integral takes in only while the heading error is within this (not the turn ALIGN hands over) [rad]; (0, 1.5708]
+    steer_integral_gate_rad: 0.03
+    # with the estimator: ORIENT adds the helix rates that cancel this fraction of the estimated body-rate bias about body y and z (0 = off); [0, 1]
+    bias_feedforward: 1.0
     # with the estimator: gains are scaled so that the fastest loop rate x the pose period stays within this (2 = the stability bound of the sampled loop; docs/control.md); (0, 2]
     schedule_sample_product: 1.0
     # with the estimator: ... and loop rate x prediction error x latency within this; (0, 10]

@@ -292,6 +292,12 @@ class PoseEstimator:
         return self._efficiency
 
     @property
+    def omega_bias_radps(self) -> tuple[float, float, float]:
+        """Estimated constant body angular-velocity bias (a disturbance, and what the
+        efficiencies do not explain), body frame [rad/s]."""
+        return self._omega_bias
+
+    @property
     def prediction_error(self) -> float:
         """Relative error of the prediction over the latency: the largest efficiency std plus
         ``model_uncertainty`` [-]."""

@@ -37,7 +37,14 @@ import numpy as np
 from helix_control.estimator import EstimatorParams, PoseEstimator
 from helix_control.fuzzy import IMPLICATIONS, PAPER_KP_RANGE, FuzzySpec, GainSurface
 from helix_control.geometry import heading_error_unchecked, helix_errors_unchecked
-from helix_control.laws import FuzzyPILaw, PILaw, PLaw, SwitchedLaw, saturate_about
+from helix_control.laws import (
+    FuzzyPILaw,
+    PILaw,
+    PLaw,
+    SwitchedLaw,
+    bias_cancelling_rates,
+    saturate_about,
+)
 from helix_core.kinematics import PlantParams
 from helix_core.parameters import ParamSpec, by_name, check_fields, parse_overrides
 from helix_core.rotations import quat_to_axes
@@ -46,6 +53,9 @@ from helix_core.validation import finite_vector
 LAWS = ("p", "pi", "fuzzy_pi", "proposed")
 MODES = ("paper", "steer")
 ESTIMATORS = ("kalman", "none")
+#: Bound of each term of SWIM's steering integral (helix-error units; x steer_gain = 5 Hz
+#: with the defaults, 3x what the 0.05 rad/s disturbance of the robustness map needs).
+_STEER_INTEGRAL_LIMIT = 0.05
 
 
 class Stage(enum.IntEnum):
@@ -143,6 +153,10 @@ class MissionParams:
     estimator: str = "kalman"
     hold_gain_hz_per_m: float = 5.0e5
     hold_confidence_sigmas: float = 0.4
+    hold_confirm_frames: int = 3
+    steer_integral_time_s: float = 1.0
+    steer_integral_gate_rad: float = 0.03
+    bias_feedforward: float = 1.0
     schedule_sample_product: float = 1.0
     schedule_latency_product: float = 0.5
     estimator_position_noise_m: float = 2.0e-6
@@ -182,16 +196,19 @@ class MissionParams:
         )
 
 
-def _spec(name, unit, description, bounds=None, choices=(), low_inclusive=False) -> ParamSpec:
-    """The spec of :class:`MissionParams` field ``name``: a float in ``(low, high]`` (``[low,
-    high]`` if ``low_inclusive``) with ``(low, high) = bounds``, or a string in ``choices``."""
+def _spec(
+    name, unit, description, bounds=None, choices=(), low_inclusive=False, integer=False
+) -> ParamSpec:
+    """The spec of :class:`MissionParams` field ``name``: a float (an int if ``integer``) in
+    ``(low, high]`` (``[low, high]`` if ``low_inclusive``) with ``(low, high) = bounds``, or a
+    string in ``choices``."""
     default = MissionParams.__dataclass_fields__[name].default
     if choices:
         return ParamSpec(name, "str", default, description, unit, choices=tuple(choices))
     low, high = bounds
     return ParamSpec(
         name,
-        "float",
+        "int" if integer else "float",
         default,
         description,
         unit,
@@ -333,6 +350,39 @@ MISSION_PARAMETERS: tuple[ParamSpec, ...] = (
         "with the estimator: HOLD once the filtered approach error plus this many std of its "
         "estimate is within the tolerance",
         bounds=(0.0, 10.0),
+        low_inclusive=True,
+    ),
+    _spec(
+        "hold_confirm_frames",
+        "",
+        "with the estimator: HOLD once that check has passed on this many frames in a row "
+        "(one frame's noise must not open the door)",
+        bounds=(1, 1000),
+        low_inclusive=True,
+        integer=True,
+    ),
+    _spec(
+        "steer_integral_time_s",
+        "s",
+        "with the estimator, steer mode: SWIM also steers on the helix errors integrated over "
+        "this time, so a steady turn (a disturbance, a weak helix) does not hold the heading "
+        "off the goal (0 = off)",
+        bounds=(0.0, 100.0),
+        low_inclusive=True,
+    ),
+    _spec(
+        "steer_integral_gate_rad",
+        "rad",
+        "with the estimator: the SWIM integral takes in only while the heading error is "
+        "within this (not the turn ALIGN hands over)",
+        bounds=(0.0, _HALF_PI),
+    ),
+    _spec(
+        "bias_feedforward",
+        "",
+        "with the estimator: ORIENT adds the helix rates that cancel this fraction of the "
+        "estimated body-rate bias about body y and z (0 = off)",
+        bounds=(0.0, 1.0),
         low_inclusive=True,
     ),
     _spec(
@@ -576,6 +626,8 @@ class Mission:
         self._last_now_s: float | None = None
         self._estimate_figures = (0.0, 0.0, 0.0, 0.0)
         self._seen_pose: tuple | None = None
+        self._steer_integral = (0.0, 0.0, 0.0)
+        self._hold_checks_passed = 0
 
     def _build_estimator(self) -> PoseEstimator | None:
         if self._params.estimator == "none":
@@ -645,6 +697,8 @@ class Mission:
     def _enter(self, stage: Stage) -> None:
         self.stage = stage
         self._law.reset()
+        self._steer_integral = (0.0, 0.0, 0.0)
+        self._hold_checks_passed = 0
 
     # -- the loop ------------------------------------------------------------------------
 
@@ -799,11 +853,28 @@ class Mission:
             angle_tolerance_rad
         )
 
+    def _steer_with_integral(
+        self, errors: tuple, heading_rad: float, dt_s: float, params: MissionParams
+    ) -> tuple:
+        """SWIM's helix errors plus their integral over ``steer_integral_time_s``, which
+        takes in only while the heading is within ``steer_integral_gate_rad`` (each term
+        within +-:data:`_STEER_INTEGRAL_LIMIT`)."""
+        integral = self._steer_integral
+        if heading_rad < params.steer_integral_gate_rad:
+            weight = dt_s / params.steer_integral_time_s
+            limit = _STEER_INTEGRAL_LIMIT
+            integral = tuple(
+                min(limit, max(-limit, i + weight * e)) for i, e in zip(integral, errors)
+            )
+            self._steer_integral = integral
+        return tuple(e + i for e, i in zip(errors, integral))
+
     def _step(self, dt_s: float, position: tuple, axes: tuple) -> MissionOutput:
         """One step toward the goal; ``position`` [m] and the body ``axes`` (world
         coordinates, see ``quat_to_axes``) as float tuples: plain floats throughout, array
         calls cost more than this arithmetic on every pose."""
         params = self._loop_params
+        estimator = self._estimator
         position_tolerance_m, angle_tolerance_rad = self._tolerances()
         (gx, gy, gz), approach = self._goal_floats
         delta = (gx - position[0], gy - position[1], gz - position[2])
@@ -829,18 +900,33 @@ class Mission:
                 if approach_error <= angle_tolerance_rad and self._approach_seen_within(
                     angle_tolerance_rad
                 ):
-                    self._enter(_HOLD)
-                    continue
+                    self._hold_checks_passed += 1
+                    if estimator is None or self._hold_checks_passed >= params.hold_confirm_frames:
+                        self._enter(_HOLD)
+                        continue
+                else:
+                    self._hold_checks_passed = 0
                 errors = helix_errors_unchecked(axes, approach)
                 rates = self._law.update(errors, dt_s)
-                if params.hold_gain_hz_per_m > 0.0 and self._estimator is not None:
-                    # Hold the position along body +X while turning: a weak helix makes a
-                    # "pure" rotation swim; the common rate cancels it (the law's rates keep
-                    # their zero sum, scaled down only if the limit needs it).
-                    along = delta[0] * x_axis[0] + delta[1] * x_axis[1] + delta[2] * x_axis[2]
-                    rates = saturate_about(
-                        params.hold_gain_hz_per_m * along, rates, params.omega_max_hz
-                    )
+                if estimator is not None:
+                    if params.hold_gain_hz_per_m > 0.0:
+                        # Hold the position along body +X while turning: a weak helix makes a
+                        # "pure" rotation swim; the common rate cancels it (the law's rates
+                        # keep their zero sum, scaled down only if the limit needs it).
+                        along = delta[0] * x_axis[0] + delta[1] * x_axis[1] + delta[2] * x_axis[2]
+                        rates = saturate_about(
+                            params.hold_gain_hz_per_m * along, rates, params.omega_max_hz
+                        )
+                    if params.bias_feedforward > 0.0:
+                        # The settle must not wait for the law's integral to learn a steady
+                        # turn that the estimator has already measured.
+                        rates = bias_cancelling_rates(
+                            rates,
+                            estimator.omega_bias_radps,
+                            self._plant,
+                            params.bias_feedforward,
+                            params.omega_max_hz,
+                        )
                 return self._output(
                     rates, self._law.active, approach_error, distance, errors, self._law.gains
                 )
@@ -870,7 +956,10 @@ class Mission:
             if params.mode == "steer":
                 # Leave headroom for the correction: the helix that must spin fastest sets
                 # the common rate, so steering costs speed only while the heading is off.
-                correction = tuple(params.steer_gain * e for e in errors)
+                steering = errors
+                if estimator is not None and params.steer_integral_time_s > 0.0:
+                    steering = self._steer_with_integral(errors, heading, dt_s, params)
+                correction = tuple(params.steer_gain * e for e in steering)
                 swim_hz = max(0.0, min(swim_hz, params.omega_max_hz - max(correction)))
                 rates = saturate_about(swim_hz, correction, params.omega_max_hz)
                 gains = (params.steer_gain, 0.0)

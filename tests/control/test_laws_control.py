@@ -13,11 +13,13 @@ from helix_control.laws import (
     PILaw,
     PLaw,
     SwitchedLaw,
+    bias_cancelling_rates,
     pi_output,
     pi_state_update,
     saturate_about,
     saturate_rates,
 )
+from helix_core.kinematics import PlantParams, body_twist_floats
 from helix_core.rotations import matrix_from_x_axis
 
 SPEC = FuzzySpec(
@@ -171,3 +173,23 @@ def test_every_law_gives_a_pure_rotation_within_the_limit(make):
         rates = law.update(helix_errors(rotation, target), 0.01)
         assert rates.sum() == pytest.approx(0.0, abs=1e-9)
         assert np.max(np.abs(rates)) <= 50.0 + 1e-9
+
+
+@pytest.mark.parametrize("rates", [(0.0, 0.0, 0.0), (1.5, -0.5, -1.0), (20.0, 25.0, 30.0)])
+def test_bias_cancelling_rates_turn_the_bias_away_and_keep_the_sum(rates):
+    plant = PlantParams()
+    bias = (0.3, 0.05, -0.02)  # rad/s, body frame; the roll (x) is left alone
+    out = bias_cancelling_rates(rates, bias, plant, 1.0, 50.0)
+    _, (_, wy, wz) = body_twist_floats(*rates, plant)
+    _, (_, oy, oz) = body_twist_floats(*out, plant)
+    assert oy + bias[1] == pytest.approx(wy) and oz + bias[2] == pytest.approx(wz)
+    assert sum(out) == pytest.approx(sum(rates))
+    half = bias_cancelling_rates(rates, bias, plant, 0.5, 50.0)
+    _, (_, hy, _) = body_twist_floats(*half, plant)
+    assert hy == pytest.approx(wy - 0.5 * bias[1])
+
+
+def test_bias_cancelling_rates_respect_the_limit():
+    out = bias_cancelling_rates((50.0, 50.0, 50.0), (0.0, 0.5, 0.0), PlantParams(), 1.0, 50.0)
+    assert max(np.abs(out)) <= 50.0 + 1e-9
+    assert sum(out) == pytest.approx(150.0)  # the swim kept; no room left for the turn

@@ -45,7 +45,7 @@ def test_parameter_spec_covers_every_field_with_its_default():
     for spec in MISSION_PARAMETERS:
         assert spec.default == fields[spec.name]
         assert spec.description
-        assert spec.type_name in ("float", "str")
+        assert spec.type_name in ("float", "int", "str")
 
 
 @pytest.mark.parametrize(
@@ -63,6 +63,9 @@ def test_parameter_spec_covers_every_field_with_its_default():
         ({"fuzzy_error_max": 2.0}, "fuzzy_error_max must be in"),
         ({"fuzzy_implication": "sum"}, "fuzzy_implication must be one of"),
         ({"pi_kp": True}, "pi_kp must be a number, got True"),
+        ({"hold_confirm_frames": 0}, "hold_confirm_frames must be in"),
+        ({"hold_confirm_frames": 2.5}, "hold_confirm_frames must be"),
+        ({"bias_feedforward": 1.5}, "bias_feedforward must be in"),
     ],
 )
 def test_bad_parameters_are_refused_with_a_reason(overrides, match):
@@ -247,3 +250,24 @@ def test_output_is_immutable():
         out.stage = Stage.HOLD  # type: ignore[misc]
     with pytest.raises(ValueError, match="read-only"):
         out.errors[0] = 1.0  # the shared zeros of an output without a law
+
+
+@pytest.mark.parametrize("estimator", ["kalman", "none"])
+def test_hold_needs_the_check_on_hold_confirm_frames_frames_in_a_row(estimator):
+    """A still robot on the goal, pointing along the approach: with the estimator HOLD comes
+    ``hold_confirm_frames - 1`` frames after the first frame whose check passes; without it
+    at the first frame within the tolerance (today's behaviour)."""
+
+    def frames_to_hold(confirm: int) -> int:
+        mission = Mission(MissionParams(estimator=estimator, hold_confirm_frames=confirm))
+        mission.set_goal(Goal([0.0, 0.0, 0.0], [1.0, 0.0, 0.0]))
+        for k in range(1, 200):
+            if mission.update(0.01 * k, [0, 0, 0], [0, 0, 0, 1]).stage == Stage.HOLD:
+                return k
+        raise AssertionError("no HOLD")
+
+    first = frames_to_hold(1)
+    if estimator == "kalman":
+        assert frames_to_hold(3) == first + 2 and frames_to_hold(5) == first + 4
+    else:
+        assert frames_to_hold(5) == first
