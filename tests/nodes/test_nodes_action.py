@@ -17,7 +17,7 @@ from action_msgs.msg import GoalStatus  # noqa: E402
 from rclpy.action import ActionClient  # noqa: E402
 
 from helix_control.conversions import goal_to_msg  # noqa: E402
-from helix_control.mission import Goal, Stage  # noqa: E402
+from helix_control.mission import Goal, MissionParams, Stage  # noqa: E402
 from helix_msgs.action import ReachPose  # noqa: E402
 from helix_ros.messages import rates_from_msg  # noqa: E402
 from support.controller_rig import FIG6_GOAL, rig_for  # noqa: E402
@@ -79,7 +79,8 @@ def test_goal_reaches_hold_with_feedback_result_and_its_id_in_the_state(arig):
     assert handle.accepted
     goal_id = _id(handle)
     assert arig.rig.spin_until(lambda: arig.states_with_goal(goal_id))
-    arig.rig.pose()
+    for _ in range(MissionParams().hold_confirm_frames):  # HOLD is confirmed on this many
+        arig.rig.pose()
     response = arig.result(handle)
     assert response.status == GoalStatus.STATUS_SUCCEEDED
     result = response.result
