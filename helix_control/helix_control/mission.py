@@ -54,7 +54,8 @@ LAWS = ("p", "pi", "fuzzy_pi", "proposed")
 MODES = ("paper", "steer")
 ESTIMATORS = ("kalman", "none")
 #: Bound of each term of SWIM's steering integral (helix-error units; x steer_gain = 5 Hz
-#: with the defaults, 3x what the 0.05 rad/s disturbance of the robustness map needs).
+#: with the defaults, about twice the 2.3 Hz on helix 1 (eq 22) that cancels the robustness
+#: map's 0.05 rad/s pitch disturbance at thrust efficiency 0.8).
 _STEER_INTEGRAL_LIMIT = 0.05
 
 
