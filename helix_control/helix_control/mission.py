@@ -54,8 +54,8 @@ LAWS = ("p", "pi", "fuzzy_pi", "proposed")
 MODES = ("paper", "steer")
 ESTIMATORS = ("kalman", "none")
 #: Bound of each term of SWIM's steering integral (helix-error units; x steer_gain = 5 Hz
-#: with the defaults, about twice the 2.3 Hz on helix 1 (eq 22) that cancels the robustness
-#: map's 0.05 rad/s pitch disturbance at thrust efficiency 0.8).
+#: with the defaults, over 4x the 1.1 Hz on helix 1 of the zero-sum rates (eq 22) that
+#: cancel the robustness map's 0.05 rad/s pitch disturbance at thrust efficiency 0.8).
 _STEER_INTEGRAL_LIMIT = 0.05
 
 
