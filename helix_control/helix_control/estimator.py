@@ -248,6 +248,11 @@ class PoseEstimator:
         self._angle_filter = _AxisFilter(
             params.angle_noise_rad, params.angle_process_radps, params.bias_process_radps2, 0.05
         )
+        # The same frames without the model's uncertainty: what the covariance would be had
+        # the helices been still (the reference of :attr:`bias_settle_ratio`).
+        self._still_angle_filter = _AxisFilter(
+            params.angle_noise_rad, params.angle_process_radps, params.bias_process_radps2, 0.05
+        )
         self._stamp_s: float | None = None
         self._position = (0.0, 0.0, 0.0)
         self._orientation = (0.0, 0.0, 0.0, 1.0)
@@ -296,6 +301,13 @@ class PoseEstimator:
         """Estimated constant body angular-velocity bias (a disturbance, and what the
         efficiencies do not explain), body frame [rad/s]."""
         return self._omega_bias
+
+    @property
+    def bias_settle_ratio(self) -> float:
+        """Std of the estimated angular-velocity bias over the std the same frames would leave
+        with still helices [-]: 1 once the filter has forgotten the last turn's model error,
+        large just after a fast turn (its bias estimate then still wanders)."""
+        return math.sqrt(self._angle_filter.p_bb / self._still_angle_filter.p_bb)
 
     @property
     def prediction_error(self) -> float:
@@ -426,6 +438,7 @@ class PoseEstimator:
         unexplained_rad = params.model_uncertainty * 2.0 * plant.c3 * activity
         s_position = self._position_filter.predict(dt, unexplained_m * unexplained_m)
         s_angle = self._angle_filter.predict(dt, unexplained_rad * unexplained_rad)
+        self._still_angle_filter.predict(dt, 0.0)
         mx, my, mz = measured_position
         ex, ey, ez = mx - position[0], my - position[1], mz - position[2]
         rx, ry, rz = _rotation_residual(orientation, measured_orientation)
@@ -464,6 +477,7 @@ class PoseEstimator:
         rx, ry, rz = rx - turned_x, ry - turned_y, rz - turned_z
         k_p, k_v = self._position_filter.update()
         k_a, k_w = self._angle_filter.update()
+        self._still_angle_filter.update()
         self._position = (position[0] + k_p * ex, position[1] + k_p * ey, position[2] + k_p * ez)
         cx, cy, cz, cw = quat_multiply_floats(
             orientation, quat_exp_floats(k_a * rx, k_a * ry, k_a * rz)
@@ -483,3 +497,4 @@ class PoseEstimator:
         self._omega_bias = (0.0, 0.0, 0.0)
         self._position_filter.restart()
         self._angle_filter.restart()
+        self._still_angle_filter.restart()

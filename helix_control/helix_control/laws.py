@@ -232,6 +232,11 @@ class FuzzyPILaw:
     antiwindup_time_s : float
     surface : GainSurface, optional
         The fast path to use (built from ``spec`` if omitted).
+    reset_at_first_crossing : bool
+        Zero each controller's integral the first time its error changes sign after
+        :meth:`reset`: what it wound up on the way in would otherwise carry the robot past
+        the goal and then hold it back for ``Kp / Ki`` seconds (the mission sets this with
+        its estimator only).
     """
 
     name = "fuzzy_pi"
@@ -245,6 +250,7 @@ class FuzzyPILaw:
         derivative_filter_time_s: float,
         antiwindup_time_s: float,
         surface: GainSurface | None = None,
+        reset_at_first_crossing: bool = False,
     ):
         self.spec = spec
         self.kp_scale = positive_number("kp_scale", kp_scale)
@@ -255,6 +261,7 @@ class FuzzyPILaw:
         )
         self.antiwindup_time_s = positive_number("antiwindup_time_s", antiwindup_time_s)
         self.surface = GainSurface(spec) if surface is None else surface
+        self.reset_at_first_crossing = bool(reset_at_first_crossing)
         self.reset()
 
     def reset(self) -> None:
@@ -263,10 +270,26 @@ class FuzzyPILaw:
         self._previous_abs: list[float] | None = None
         self._kp = [0.0, 0.0]
         self._ki = [0.0, 0.0]
+        # Sign of each error so far (0: none yet; None: crossed, no more resets).
+        self._error_sign: list[float | None] = [0.0, 0.0]
+
+    def _reset_integral_at_crossing(self, errs) -> None:
+        for k in range(2):
+            sign = self._error_sign[k]
+            if sign is None or errs[k] == 0.0:
+                continue
+            now = math.copysign(1.0, errs[k])
+            if sign * now < 0.0:
+                self._integral_hz[k] = 0.0
+                self._error_sign[k] = None
+            else:
+                self._error_sign[k] = now
 
     def update(self, errors, dt_s: float) -> np.ndarray:
         e = _as_errors(errors)
         errs = e[:2]
+        if self.reset_at_first_crossing:
+            self._reset_integral_at_crossing(errs)
         magnitudes = (abs(errs[0]), abs(errs[1]))
         if self._previous_abs is not None and dt_s > 0.0:
             alpha = dt_s / (self.derivative_filter_time_s + dt_s)

@@ -53,6 +53,7 @@ from helix_core.validation import finite_vector
 LAWS = ("p", "pi", "fuzzy_pi", "proposed")
 MODES = ("paper", "steer")
 ESTIMATORS = ("kalman", "none")
+FUZZY_INTEGRAL_RESETS = ("first_crossing", "none")
 #: Bound of each term of SWIM's steering integral (helix-error units; x steer_gain = 5 Hz
 #: with the defaults, over 4x the 1.1 Hz on helix 1 of the zero-sum rates (eq 22) that
 #: cancel the robustness map's 0.05 rad/s pitch disturbance at thrust efficiency 0.8).
@@ -155,6 +156,8 @@ class MissionParams:
     hold_gain_hz_per_m: float = 5.0e5
     hold_confidence_sigmas: float = 0.4
     hold_confirm_frames: int = 3
+    hold_settle_factor: float = 1.2
+    fuzzy_integral_reset: str = "first_crossing"
     steer_integral_time_s: float = 1.0
     steer_integral_gate_rad: float = 0.03
     bias_feedforward: float = 1.0
@@ -170,6 +173,11 @@ class MissionParams:
         check_fields(self, MISSION_PARAMETERS)
         if self.switch_angle_rad + self.switch_hysteresis_rad >= math.pi / 2:
             raise ValueError("switch_angle_rad + switch_hysteresis_rad must be below 90 degrees")
+        if 0.0 < self.hold_settle_factor < 1.0:
+            raise ValueError(
+                "hold_settle_factor must be 0 (off) or at least 1: the bias std never falls "
+                "below its value with still helices"
+            )
         if self.realign_angle_rad <= self.align_threshold_rad:
             raise ValueError(
                 "realign_angle_rad must exceed align_threshold_rad, or SWIM and "
@@ -363,6 +371,22 @@ MISSION_PARAMETERS: tuple[ParamSpec, ...] = (
         integer=True,
     ),
     _spec(
+        "hold_settle_factor",
+        "",
+        "with the estimator: HOLD also waits until the estimated body-rate bias is known to "
+        "within this factor of its std with still helices (the last turn's model error "
+        "forgotten; 0 = off, else >= 1)",
+        bounds=(0.0, 100.0),
+        low_inclusive=True,
+    ),
+    _spec(
+        "fuzzy_integral_reset",
+        "",
+        "with the estimator: first_crossing zeroes each fuzzy-PI integral when its error first "
+        "changes sign (the overshoot of the turn), none keeps it",
+        choices=FUZZY_INTEGRAL_RESETS,
+    ),
+    _spec(
         "steer_integral_time_s",
         "s",
         "with the estimator, steer mode: SWIM also steers on the helix errors integrated over "
@@ -525,6 +549,9 @@ def build_law(params: MissionParams):
         params.derivative_filter_time_s,
         params.antiwindup_time_s,
         GainSurface(spec),
+        reset_at_first_crossing=(
+            params.estimator != "none" and params.fuzzy_integral_reset == "first_crossing"
+        ),
     )
     if params.law == "fuzzy_pi":
         return fuzzy
@@ -843,10 +870,16 @@ class Mission:
         newest stamp, by the filtered (not predicted) pose, with ``hold_confidence_sigmas``
         of its uncertainty to spare? HOLD is only declared when the sensor has seen it too:
         the prediction over the latency carries the model's error, the filtered pose does
-        not, and noise must not open the door."""
+        not, and noise must not open the door. Nor before the filter has forgotten the last
+        turn (``hold_settle_factor``): until then its bias estimate wanders, and so does the
+        pose it predicts."""
         seen = self._seen_pose
         if seen is None:
             return True
+        factor = self._params.hold_settle_factor
+        if factor > 0.0 and self._estimator is not None:
+            if self._estimator.bias_settle_ratio > factor:
+                return False
         x_axis = quat_to_axes(seen[1])[0]
         # The heading error has two axes' worth of estimation error.
         margin = self._params.hold_confidence_sigmas * math.sqrt(2.0) * seen[2]

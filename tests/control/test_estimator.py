@@ -96,6 +96,25 @@ def test_a_constant_disturbance_is_learned_as_a_bias():
     assert error_rad < 2e-4  # without the bias: 0.05 rad/s x 0.1 s = 5e-3 rad
 
 
+def test_the_bias_settle_ratio_is_one_when_still_and_decays_after_a_fast_turn():
+    """Perfect 30 Hz frames: 1 s of a 50 Hz turn inflates the bias std (the model's
+    uncertainty times that motion) past the mission's ``hold_settle_factor``; with still
+    helices it is back at 1 within 2 s."""
+    plant = Plant(config_from_overrides({}))
+    estimator = PoseEstimator(PlantParams())
+    ratios = []
+    for k in range(120):
+        rates = (50.0, -25.0, -25.0) if 30 <= k < 60 else (0.0, 0.0, 0.0)
+        estimator.update(plant.time_s, *_pose(plant))
+        estimator.command(plant.time_s, rates)
+        ratios.append(estimator.bias_settle_ratio)
+        plant.step(rates, 1.0 / 30.0)
+    assert ratios[29] == pytest.approx(1.0)
+    assert ratios[60] > 1.5 > MissionParams().hold_settle_factor
+    assert ratios[-1] < 1.05
+    assert all(r >= 1.0 - 1e-12 for r in ratios)
+
+
 @pytest.mark.parametrize("efficiency", [(1.2, 1.2, 1.2), (1.0, 0.9, 1.0), (0.8, 0.8, 0.8)])
 def test_the_helix_efficiencies_are_learned_and_predicted(efficiency):
     """Perfect frames 50 ms old at 30 Hz, commands changing every frame: the estimator learns

@@ -126,6 +126,31 @@ def test_fuzzy_pi_integral_starts_at_zero_and_dt_zero_freezes_it():
     assert law.integrals_hz == (0.0, 0.0)
 
 
+@pytest.mark.parametrize("reset", [True, False])
+def test_fuzzy_pi_integral_is_zeroed_at_the_first_crossing_only_if_asked(reset):
+    law = FuzzyPILaw(SPEC, 24.0, 1000.0, 50.0, 0.05, 0.1, GainSurface(SPEC), reset)
+    e = _errors(0.1)
+    for _ in range(3):
+        law.update(e, 0.01)
+    wound_up = law.integrals_hz
+    assert all(i != 0.0 for i in wound_up)
+    law.update(-e, 0.01)  # both errors change sign: the overshoot
+    after = law.integrals_hz
+    for k in range(2):
+        if reset:
+            # Zeroed, then this step's ki * e * dt only (opposite sign to the wound-up part).
+            assert abs(after[k]) < abs(wound_up[k]) and after[k] * wound_up[k] < 0.0
+        else:
+            assert after[k] * wound_up[k] > 0.0
+    for _ in range(3):
+        law.update(e, 0.01)
+    law.update(-e, 0.01)  # a second crossing keeps the integral either way
+    assert law.integrals_hz != (0.0, 0.0)
+    kept = law.integrals_hz
+    law.update(e, 0.0)
+    assert law.integrals_hz == kept
+
+
 def test_fuzzy_pi_scales_multiply_the_gains():
     base, scaled = _fuzzy(1.0, 1.0), _fuzzy(3.0, 7.0)
     e = _errors(0.15)

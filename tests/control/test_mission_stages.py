@@ -66,6 +66,8 @@ def test_parameter_spec_covers_every_field_with_its_default():
         ({"hold_confirm_frames": 0}, "hold_confirm_frames must be in"),
         ({"hold_confirm_frames": 2.5}, "hold_confirm_frames must be"),
         ({"bias_feedforward": 1.5}, "bias_feedforward must be in"),
+        ({"hold_settle_factor": 0.5}, "hold_settle_factor must be 0 .off. or at least 1"),
+        ({"fuzzy_integral_reset": "always"}, "fuzzy_integral_reset must be one of"),
     ],
 )
 def test_bad_parameters_are_refused_with_a_reason(overrides, match):
