@@ -274,16 +274,17 @@ class FuzzyPILaw:
         self._error_sign: list[float | None] = [0.0, 0.0]
 
     def _reset_integral_at_crossing(self, errs) -> None:
+        """Zero integral ``k`` when ``errs[k]`` first takes the other sign (once per reset)."""
         for k in range(2):
             sign = self._error_sign[k]
             if sign is None or errs[k] == 0.0:
                 continue
-            now = math.copysign(1.0, errs[k])
-            if sign * now < 0.0:
+            sign_now = math.copysign(1.0, errs[k])
+            if sign * sign_now < 0.0:
                 self._integral_hz[k] = 0.0
                 self._error_sign[k] = None
             else:
-                self._error_sign[k] = now
+                self._error_sign[k] = sign_now
 
     def update(self, errors, dt_s: float) -> np.ndarray:
         e = _as_errors(errors)
