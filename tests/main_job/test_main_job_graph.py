@@ -11,7 +11,8 @@ Tolerances (stated here, explained in docs/rerun.md):
 - total time, time per stage and effort within 10 % of the headless run (the same goal timing).
 
 Lockstep is what makes this hold on a loaded machine: beside two CPU hogs the main job took
-11.15 s to HOLD, with ``--no-lockstep`` 20.06 s (late answers act late, the swim overshoots).
+11.15 s to HOLD, as headless that day (2026-12-16), with ``--no-lockstep`` 20.06 s (late
+answers act late, the swim overshoots).
 """
 
 from __future__ import annotations
