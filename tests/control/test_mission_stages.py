@@ -273,3 +273,24 @@ def test_hold_needs_the_check_on_hold_confirm_frames_frames_in_a_row(estimator):
         assert frames_to_hold(3) == first + 2 and frames_to_hold(5) == first + 4
     else:
         assert frames_to_hold(5) == first
+
+
+def test_hold_waits_until_the_filter_has_forgotten_the_turn():
+    """Fig. 6 behind a perfect 100 Hz sensor: without the wait HOLD comes while the bias
+    std is still inflated by ORIENT's fast turn; with the shipped factor HOLD comes later,
+    at the first confirmed frame whose ratio is within it."""
+
+    def fly(factor: float):
+        mission = Mission(MissionParams(hold_settle_factor=factor))
+        plant = Plant(config_from_overrides({}))
+        mission.set_goal(FIG6_GOAL)
+        out = _fly(mission, plant, 40.0)
+        assert out.stage == Stage.HOLD
+        assert mission.estimator is not None
+        return plant.time_s, mission.estimator.bias_settle_ratio
+
+    factor = MissionParams().hold_settle_factor
+    t_wait, ratio_wait = fly(factor)
+    t_now, ratio_now = fly(0.0)
+    assert ratio_now > factor >= ratio_wait
+    assert t_wait > t_now + 0.1
