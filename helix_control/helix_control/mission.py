@@ -876,10 +876,9 @@ class Mission:
         seen = self._seen_pose
         if seen is None:
             return True
-        factor = self._params.hold_settle_factor
-        if factor > 0.0 and self._estimator is not None:
-            if self._estimator.bias_settle_ratio > factor:
-                return False
+        estimator, factor = self._estimator, self._params.hold_settle_factor
+        if factor > 0.0 and estimator is not None and estimator.bias_settle_ratio > factor:
+            return False
         x_axis = quat_to_axes(seen[1])[0]
         # The heading error has two axes' worth of estimation error.
         margin = self._params.hold_confidence_sigmas * math.sqrt(2.0) * seen[2]
