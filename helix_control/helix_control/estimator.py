@@ -245,14 +245,13 @@ class PoseEstimator:
         self._position_filter = _AxisFilter(
             params.position_noise_m, params.position_process_mps, params.bias_process_mps2, 1e-5
         )
-        self._angle_filter = _AxisFilter(
+        angle_filter_args = (
             params.angle_noise_rad, params.angle_process_radps, params.bias_process_radps2, 0.05
         )
+        self._angle_filter = _AxisFilter(*angle_filter_args)
         # The same frames without the model's uncertainty: what the covariance would be had
         # the helices been still (the reference of :attr:`bias_settle_ratio`).
-        self._still_angle_filter = _AxisFilter(
-            params.angle_noise_rad, params.angle_process_radps, params.bias_process_radps2, 0.05
-        )
+        self._still_angle_filter = _AxisFilter(*angle_filter_args)
         self._stamp_s: float | None = None
         self._position = (0.0, 0.0, 0.0)
         self._orientation = (0.0, 0.0, 0.0, 1.0)
