@@ -246,7 +246,10 @@ class PoseEstimator:
             params.position_noise_m, params.position_process_mps, params.bias_process_mps2, 1e-5
         )
         angle_filter_args = (
-            params.angle_noise_rad, params.angle_process_radps, params.bias_process_radps2, 0.05
+            params.angle_noise_rad,
+            params.angle_process_radps,
+            params.bias_process_radps2,
+            0.05,
         )
         self._angle_filter = _AxisFilter(*angle_filter_args)
         # The same frames without the model's uncertainty: what the covariance would be had
