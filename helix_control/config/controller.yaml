@@ -73,7 +73,7 @@
     hold_confidence_sigmas: 0.4
     # with the estimator: HOLD once that check has passed on this many frames in a row (one frame's noise must not open the door); [1, 1000]
     hold_confirm_frames: 3
-    # with the estimator: HOLD also waits until the estimated body-rate bias is known to within this factor of its std with still helices (the last turn's model error forgotten; 0 = off, else >= 1); [0, 100]
+    # with the estimator: HOLD also waits until the estimated body-rate bias is known to within this factor of its std with still helices (the last turn's model error forgotten; 0 = off, else >= 1), unless the recent frames agreed with the prediction to within a tenth of the assumed angle noise; [0, 100]
     hold_settle_factor: 1.2
     # with the estimator: first_crossing zeroes each fuzzy-PI integral when its error first changes sign (the overshoot of the turn), none keeps it; one of first_crossing, none
     fuzzy_integral_reset: "first_crossing"

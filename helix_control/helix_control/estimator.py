@@ -29,6 +29,9 @@ present, exact pose. :class:`PoseEstimator` closes that gap:
   the prediction; a late frame is predicted over its full latency.
 - It measures the latency (``now_s - stamp``) and the pose rate (stamps per second) with
   exponential averages; parameters may fix either.
+- It measures how the orientation innovations compare with the assumed angle noise
+  (:attr:`PoseEstimator.innovation_noise_ratio`): near 0 behind a sensor much better than
+  assumed, about 1 with the assumed noise.
 
 Frames: world positions [m], world-from-body quaternions ``[x, y, z, w]``, body-frame angular
 velocity [rad/s]; times [s] on the controller's clock.
@@ -48,6 +51,8 @@ from helix_core.rotations import quat_exp_floats, quat_multiply_floats, quat_to_
 _AVERAGE_WEIGHT = 0.1
 #: An innovation beyond this many standard deviations restarts the filter at the measurement.
 _GATE_SIGMAS = 8.0
+#: Weight of each frame in :attr:`PoseEstimator.innovation_noise_ratio` (about 20 frames).
+_INNOVATION_RATIO_WEIGHT = 0.05
 
 
 @dataclass(frozen=True)
@@ -255,6 +260,7 @@ class PoseEstimator:
         # The same frames without the model's uncertainty: what the covariance would be had
         # the helices been still (the reference of :attr:`bias_settle_ratio`).
         self._still_angle_filter = _AxisFilter(*angle_filter_args)
+        self._innovation_ratio_squared = 1.0
         self._stamp_s: float | None = None
         self._position = (0.0, 0.0, 0.0)
         self._orientation = (0.0, 0.0, 0.0, 1.0)
@@ -310,6 +316,16 @@ class PoseEstimator:
         with still helices [-]: 1 once the filter has forgotten the last turn's model error,
         large just after a fast turn (its bias estimate then still wanders)."""
         return math.sqrt(self._angle_filter.p_bb / self._still_angle_filter.p_bb)
+
+    @property
+    def innovation_noise_ratio(self) -> float:
+        """Size of the recent orientation innovations over what the assumed angle noise
+        alone would give [-]: the root of an exponential average (about 20 frames) of the
+        squared innovation over its variance with still helices (the least the assumed noise
+        leaves). Starts at 1; about 1 or more with noise as assumed (more while the model's
+        error adds to it), near 0 behind a sensor and a model that agree to far better than
+        the assumed noise."""
+        return math.sqrt(self._innovation_ratio_squared)
 
     @property
     def prediction_error(self) -> float:
@@ -440,7 +456,7 @@ class PoseEstimator:
         unexplained_rad = params.model_uncertainty * 2.0 * plant.c3 * activity
         s_position = self._position_filter.predict(dt, unexplained_m * unexplained_m)
         s_angle = self._angle_filter.predict(dt, unexplained_rad * unexplained_rad)
-        self._still_angle_filter.predict(dt, 0.0)
+        s_still_angle = self._still_angle_filter.predict(dt, 0.0)
         mx, my, mz = measured_position
         ex, ey, ez = mx - position[0], my - position[1], mz - position[2]
         rx, ry, rz = _rotation_residual(orientation, measured_orientation)
@@ -452,6 +468,9 @@ class PoseEstimator:
             self.restarts += 1
             self._restart(measured_position, measured_orientation)
             return
+        self._innovation_ratio_squared += _INNOVATION_RATIO_WEIGHT * (
+            r2 / (3.0 * s_still_angle) - self._innovation_ratio_squared
+        )
         # Efficiencies: the innovation along body +X and about the body axes, per unit of the
         # helices' commanded turns (the columns of eqs 21-24 times u_i).
         x_axis = quat_to_axes(orientation)[0]

@@ -60,6 +60,13 @@ FUZZY_INTEGRAL_RESETS = ("first_crossing", "none")
 _STEER_INTEGRAL_LIMIT = 0.05
 
 
+#: Below this :attr:`~helix_control.estimator.PoseEstimator.innovation_noise_ratio` the
+#: frames agree with the prediction to within a tenth of the assumed noise: HOLD then does not
+#: wait for ``hold_settle_factor`` (a bias estimate driven by such innovations has nothing to
+#: wander with).
+_QUIET_INNOVATION_RATIO = 0.1
+
+
 class Stage(enum.IntEnum):
     """Mission stage; same values as the ``helix_msgs/ControllerState`` constants."""
 
@@ -375,7 +382,8 @@ MISSION_PARAMETERS: tuple[ParamSpec, ...] = (
         "",
         "with the estimator: HOLD also waits until the estimated body-rate bias is known to "
         "within this factor of its std with still helices (the last turn's model error "
-        "forgotten; 0 = off, else >= 1)",
+        "forgotten; 0 = off, else >= 1), unless the recent frames agreed with the prediction "
+        "to within a tenth of the assumed angle noise",
         bounds=(0.0, 100.0),
         low_inclusive=True,
     ),
@@ -871,13 +879,20 @@ class Mission:
         of its uncertainty to spare? HOLD is only declared when the sensor has seen it too:
         the prediction over the latency carries the model's error, the filtered pose does
         not, and noise must not open the door. Nor before the filter has forgotten the last
-        turn (``hold_settle_factor``): until then its bias estimate wanders, and so does the
-        pose it predicts."""
+        turn (``hold_settle_factor``): until then its bias estimate wanders with the frames'
+        noise, and so does the pose it predicts; behind frames that agree with the prediction
+        to within :data:`_QUIET_INNOVATION_RATIO` of the assumed noise it has nothing to
+        wander with, and HOLD does not wait."""
         seen = self._seen_pose
         if seen is None:
             return True
         estimator, factor = self._estimator, self._params.hold_settle_factor
-        if factor > 0.0 and estimator is not None and estimator.bias_settle_ratio > factor:
+        if (
+            factor > 0.0
+            and estimator is not None
+            and estimator.bias_settle_ratio > factor
+            and estimator.innovation_noise_ratio >= _QUIET_INNOVATION_RATIO
+        ):
             return False
         x_axis = quat_to_axes(seen[1])[0]
         # The heading error has two axes' worth of estimation error.

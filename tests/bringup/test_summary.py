@@ -64,10 +64,10 @@ def test_the_graph_summary_of_a_headless_run_is_its_metrics(fig6):
     )
     expected = {k: v for k, v in metrics.items() if k not in ("case", "law", "mode")}
     assert summary == expected
-    # Fig. 6 with the shipped defaults: 11.57 s (11.14 s without the estimator; its HOLD is
-    # confirmed on hold_confirm_frames = 3 frames and waits for hold_settle_factor,
-    # docs/control.md).
-    assert summary["converged"] and summary["total_time_s"] == pytest.approx(11.57, abs=0.01)
+    # Fig. 6 with the shipped defaults: 11.17 s (11.14 s without the estimator; its HOLD is
+    # confirmed on hold_confirm_frames = 3 frames; behind these perfect frames it does not
+    # wait for hold_settle_factor, docs/control.md).
+    assert summary["converged"] and summary["total_time_s"] == pytest.approx(11.17, abs=0.01)
 
 
 def test_a_state_takes_the_pose_it_answered_or_the_one_before():

@@ -12,6 +12,7 @@ from numpy.testing import assert_allclose
 from helix_control.estimator import EstimatorParams, PoseEstimator
 from helix_control.mission import Goal, Mission, MissionParams, Stage
 from helix_core.kinematics import PlantParams
+from helix_core.rotations import quat_exp_floats
 from helix_sim.params import config_from_overrides
 from helix_sim.plant import Plant
 
@@ -113,6 +114,24 @@ def test_the_bias_settle_ratio_is_one_when_still_and_decays_after_a_fast_turn():
     assert ratios[60] > 1.5 > MissionParams().hold_settle_factor
     assert ratios[-1] < 1.05
     assert all(r >= 1.0 - 1e-12 for r in ratios)
+
+
+@pytest.mark.parametrize("angle_noise_rad", [0.0, 2e-3])
+def test_the_innovation_noise_ratio_measures_the_noise_against_the_assumed(angle_noise_rad):
+    """Still robot, 30 Hz: frames with the assumed 2 mrad give a ratio near 1, perfect frames
+    one near 0; it starts at 1."""
+    estimator = PoseEstimator(PlantParams())
+    assert estimator.innovation_noise_ratio == 1.0
+    rng = np.random.default_rng(3)
+    ratios = []
+    for k in range(150):
+        turn = rng.normal(0.0, angle_noise_rad, 3)
+        estimator.update(k / 30.0, (0.0, 0.0, 0.0), quat_exp_floats(*turn))
+        ratios.append(estimator.innovation_noise_ratio)
+    if angle_noise_rad > 0.0:
+        assert all(0.7 < r < 1.3 for r in ratios[60:])
+    else:  # nothing but the decay of the start value: below the mission's 0.1 in 3 s
+        assert ratios[-1] < 0.1 and ratios == sorted(ratios, reverse=True)
 
 
 @pytest.mark.parametrize("efficiency", [(1.2, 1.2, 1.2), (1.0, 0.9, 1.0), (0.8, 0.8, 0.8)])

@@ -16,7 +16,12 @@ from helix_control.mission import (
     Stage,
     mission_params_from_overrides,
 )
-from helix_core.rotations import matrix_from_x_axis, matrix_to_quat
+from helix_core.rotations import (
+    matrix_from_x_axis,
+    matrix_to_quat,
+    quat_exp_floats,
+    quat_multiply_floats,
+)
 from helix_sim.params import config_from_overrides
 from helix_sim.plant import Plant
 
@@ -275,22 +280,50 @@ def test_hold_needs_the_check_on_hold_confirm_frames_frames_in_a_row(estimator):
         assert frames_to_hold(5) == first
 
 
-def test_hold_waits_until_the_filter_has_forgotten_the_turn():
-    """Fig. 6 behind a perfect 100 Hz sensor: without the wait HOLD comes while the bias
-    std is still inflated by ORIENT's fast turn; with the shipped factor HOLD comes later,
-    at the first confirmed frame whose ratio is within it."""
+def _fly_fig6(factor: float, angle_noise_rad: float = 0.0, seed: int = 0):
+    """Fig. 6 at 100 Hz with ``hold_settle_factor`` = ``factor``, each frame's orientation off
+    by ``angle_noise_rad`` per body axis (and the position by 1e-3 of it in metres); the
+    time of HOLD and the estimator."""
+    rng = np.random.default_rng(seed)
+    mission = Mission(MissionParams(hold_settle_factor=factor))
+    plant = Plant(config_from_overrides({}))
+    mission.set_goal(FIG6_GOAL)
+    out = None
+    for _ in range(4000):
+        position, orientation = plant.pose_floats
+        if angle_noise_rad > 0.0:
+            position = tuple(np.add(position, rng.normal(0.0, 1e-3 * angle_noise_rad, 3)))
+            turn = rng.normal(0.0, angle_noise_rad, 3)
+            orientation = quat_multiply_floats(orientation, quat_exp_floats(*turn))
+        out = mission.update(plant.time_s, position, orientation)
+        if out.stage in (Stage.HOLD, Stage.FAULT):
+            break
+        plant.step(out.rates_hz, 0.01)
+    assert out is not None and out.stage == Stage.HOLD
+    assert mission.estimator is not None
+    return plant.time_s, mission.estimator
 
-    def fly(factor: float):
-        mission = Mission(MissionParams(hold_settle_factor=factor))
-        plant = Plant(config_from_overrides({}))
-        mission.set_goal(FIG6_GOAL)
-        out = _fly(mission, plant, 40.0)
-        assert out.stage == Stage.HOLD
-        assert mission.estimator is not None
-        return plant.time_s, mission.estimator.bias_settle_ratio
 
+def test_hold_waits_until_the_filter_has_forgotten_the_turn_behind_noisy_frames():
+    """2 um / 2 mrad per frame, the estimator's assumed noise: without the wait HOLD comes
+    while the bias std is still inflated by ORIENT's fast turn; with the shipped factor HOLD
+    comes later, at the first confirmed frame whose ratio is within it."""
     factor = MissionParams().hold_settle_factor
-    t_wait, ratio_wait = fly(factor)
-    t_now, ratio_now = fly(0.0)
-    assert ratio_now > factor >= ratio_wait
+    t_wait, waited = _fly_fig6(factor, angle_noise_rad=2e-3)
+    t_now, at_once = _fly_fig6(0.0, angle_noise_rad=2e-3)
+    assert at_once.bias_settle_ratio > factor >= waited.bias_settle_ratio
     assert t_wait > t_now + 0.1
+    assert waited.innovation_noise_ratio > 0.5
+
+
+def test_hold_does_not_wait_behind_frames_that_agree_with_the_model():
+    """A perfect sensor (the ideal cell of the robustness map): the innovations are far
+    below the assumed noise, so nothing makes the bias estimate wander and HOLD comes as
+    without the wait, with the ratio still above the factor (11.17 s; 11.57 s with the
+    wait)."""
+    factor = MissionParams().hold_settle_factor
+    t_shipped, estimator = _fly_fig6(factor)
+    t_off, _ = _fly_fig6(0.0)
+    assert t_shipped == t_off < 12.0
+    assert estimator.bias_settle_ratio > factor
+    assert estimator.innovation_noise_ratio < 0.1
