@@ -87,6 +87,8 @@
     schedule_sample_product: 1.0
     # with the estimator: ... and loop rate x prediction error x latency within this; (0, 10]
     schedule_latency_product: 0.5
+    # with the estimator: SWIM's stop (swim_gain_hz_per_m) keeps its loop rate x this many pose periods within schedule_sample_product, so a gap of that length between frames (a dropped frame, frames bunched by latency jitter) does not carry the robot past the goal into a re-alignment; [1, 10]
+    schedule_gap_periods: 2.0
     # estimator: assumed position noise std of the sensor, per axis [m]; (0, 1]
     estimator_position_noise_m: 2e-06
     # estimator: assumed angle noise std of the sensor, per axis [rad]; (0, 1]

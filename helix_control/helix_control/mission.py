@@ -170,6 +170,7 @@ class MissionParams:
     bias_feedforward: float = 1.0
     schedule_sample_product: float = 1.0
     schedule_latency_product: float = 0.5
+    schedule_gap_periods: float = 2.0
     estimator_position_noise_m: float = 2.0e-6
     estimator_angle_noise_rad: float = 2.0e-3
     estimator_model_uncertainty: float = 0.03
@@ -432,6 +433,16 @@ MISSION_PARAMETERS: tuple[ParamSpec, ...] = (
         bounds=(0.0, 10.0),
     ),
     _spec(
+        "schedule_gap_periods",
+        "",
+        "with the estimator: SWIM's stop (swim_gain_hz_per_m) keeps its loop rate x this many "
+        "pose periods within schedule_sample_product, so a gap of that length between frames "
+        "(a dropped frame, frames bunched by latency jitter) does not carry the robot past "
+        "the goal into a re-alignment",
+        bounds=(1.0, 10.0),
+        low_inclusive=True,
+    ),
+    _spec(
         "estimator_position_noise_m",
         "m",
         "estimator: assumed position noise std of the sensor, per axis",
@@ -615,14 +626,38 @@ def gain_scale(
     return scale
 
 
-def scaled_gains(params: MissionParams, scale: float) -> MissionParams:
-    """``params`` with every loop gain times ``scale`` (thresholds and limits unchanged)."""
+def swim_gain_scale(
+    params: MissionParams, plant: PlantParams, pose_rate_hz: float, scale: float
+) -> float:
+    """The factor on SWIM's stop gain ``swim_gain_hz_per_m``: at most ``scale``
+    (:func:`gain_scale`) and such that ``g lambda_s schedule_gap_periods / pose_rate_hz <=
+    schedule_sample_product`` with ``lambda_s = 3 C1 swim_gain_hz_per_m``: a gap of
+    ``schedule_gap_periods`` periods between frames must not carry the robot past the goal,
+    where SWIM would hand over to a re-alignment (docs/control.md). An unknown rate (0)
+    counts as fast enough."""
+    if pose_rate_hz <= 0.0:
+        return scale
+    swim_rate_per_s = 3.0 * plant.c1_m_per_s_per_hz * params.swim_gain_hz_per_m
+    bound = (
+        params.schedule_sample_product
+        * pose_rate_hz
+        / (params.schedule_gap_periods * swim_rate_per_s)
+    )
+    return min(scale, bound)
+
+
+def scaled_gains(
+    params: MissionParams, scale: float, swim_scale: float | None = None
+) -> MissionParams:
+    """``params`` with every loop gain times ``scale``, but ``swim_gain_hz_per_m`` times
+    ``swim_scale`` (default ``scale``); thresholds and limits unchanged."""
+    swim_scale = scale if swim_scale is None else swim_scale
     return dataclasses.replace(
         params,
         p_gain=params.p_gain * scale,
         coarse_p_gain=params.coarse_p_gain * scale,
         steer_gain=params.steer_gain * scale,
-        swim_gain_hz_per_m=params.swim_gain_hz_per_m * scale,
+        swim_gain_hz_per_m=params.swim_gain_hz_per_m * swim_scale,
         hold_gain_hz_per_m=params.hold_gain_hz_per_m * scale,
         pi_kp=params.pi_kp * scale,
         pi_ki=params.pi_ki * scale,
@@ -654,6 +689,7 @@ class Mission:
         self._loop_params = params
         self._loop_rate_per_s = loop_rate_per_s(params, self._plant)
         self.gain_scale = 1.0
+        self.swim_gain_scale = 1.0
         self._law = build_law(params)
         self._estimator = self._build_estimator()
         self.stage = Stage.IDLE
@@ -694,7 +730,7 @@ class Mission:
         )
         self._params = params
         self._loop_rate_per_s = loop_rate_per_s(params, self._plant)
-        self._loop_params = scaled_gains(params, self.gain_scale)
+        self._loop_params = scaled_gains(params, self.gain_scale, self.swim_gain_scale)
         self._law = build_law(self._loop_params)
         if estimator_changed:
             self._estimator = self._build_estimator()
@@ -848,8 +884,9 @@ class Mission:
         return self._step(dt_s, (px, py, pz), axes)
 
     def _schedule(self, pose_rate_hz: float, latency_s: float) -> None:
-        """Scale the loop gains to the measured pose rate and latency (:func:`gain_scale`);
-        the laws are rebuilt (integrators restart) only on a change beyond 5 %."""
+        """Scale the loop gains to the measured pose rate and latency (:func:`gain_scale`,
+        :func:`swim_gain_scale`); the laws are rebuilt (integrators restart) only on a change
+        beyond 5 %, and the swim gain (not part of a law) follows its factor alike."""
         estimator = self._estimator
         if estimator is None:
             return
@@ -861,9 +898,16 @@ class Mission:
             estimator.prediction_error,
             self._loop_rate_per_s,
         )
-        if abs(scale - self.gain_scale) > _SCHEDULE_STEP * self.gain_scale:
+        rebuild = abs(scale - self.gain_scale) > _SCHEDULE_STEP * self.gain_scale
+        if rebuild:
             self.gain_scale = scale
-            self._loop_params = scaled_gains(self._params, scale)
+        swim_scale = swim_gain_scale(self._params, self._plant, pose_rate_hz, self.gain_scale)
+        retune = abs(swim_scale - self.swim_gain_scale) > _SCHEDULE_STEP * self.swim_gain_scale
+        if retune:
+            self.swim_gain_scale = swim_scale
+        if rebuild or retune:
+            self._loop_params = scaled_gains(self._params, self.gain_scale, self.swim_gain_scale)
+        if rebuild:
             self._law = build_law(self._loop_params)
 
     @property

@@ -1,8 +1,9 @@
 """What the estimator's steps in SWIM and ORIENT buy, with the shipped defaults and a
 perfect sensor (docs/control.md): SWIM's steering integral keeps the heading on the goal
 under the robustness map's 0.05 rad/s pitch disturbance, ORIENT's bias feedforward settles
-without waiting for the fuzzy-PI's integral to learn that turn, and zeroing that integral
-at its error's first crossing ends the overshoot's creep at 30 Hz and 100 ms."""
+without waiting for the fuzzy-PI's integral to learn that turn, zeroing that integral at its
+error's first crossing ends the overshoot's creep at 30 Hz and 100 ms, and SWIM's stop
+scheduled for a gap of two frames does not carry the robot past the goal."""
 
 import numpy as np
 
@@ -40,23 +41,50 @@ def test_the_bias_feedforward_settles_orient_at_30_hz():
     _, metrics = _run(pose_rate_hz=30)
     _, metrics_off = _run(pose_rate_hz=30, bias_feedforward=0.0)
     orient_s, orient_off_s = (m["stage_times_s"]["ORIENT"] for m in (metrics, metrics_off))
-    # Without it the approach creeps for a second longer just outside 0.05 deg while the
-    # law's integral builds up against the disturbance (4.2 s against 3.17 s).
-    assert orient_off_s > 4.0
-    assert orient_s < 3.5
+    # Without it the approach creeps longer just outside 0.05 deg while the law's integral
+    # builds up against the disturbance (3.6 s against 3.17 s).
+    assert orient_off_s > 3.45
+    assert orient_s < 3.3
     assert metrics["converged"] and metrics["final_heading_error_deg"] <= 0.1
 
 
 def test_zeroing_the_integral_at_the_first_crossing_ends_the_creep():
     """30 Hz, 100 ms +-20 ms, nominal plant, seed 1 (docs/robustness_map.md): the turn
-    overshoots; the integral wound up on the way in then held the approach back for
-    seconds (ORIENT 5.33 s, 17.01 s in all; with the reset 2.46 s, 14.14 s)."""
+    overshoots; the integral wound up on the way in then holds the approach back (ORIENT
+    3.17 s, 12.75 s in all; with the reset 2.01 s, 11.60 s)."""
     sensor = {"pose_rate_hz": 30, "latency_s": 0.1, "latency_jitter_s": 0.02, "seed": 1}
     _, metrics = run_setup(resolve("fig6", overrides=sensor))
     _, metrics_off = run_setup(
         resolve("fig6", overrides={**sensor, "fuzzy_integral_reset": "none"})
     )
-    assert metrics_off["stage_times_s"]["ORIENT"] > 4.5
-    assert metrics["stage_times_s"]["ORIENT"] < 3.0
+    assert metrics_off["stage_times_s"]["ORIENT"] > 2.9
+    assert metrics["stage_times_s"]["ORIENT"] < 2.3
+    assert metrics["converged"] and metrics["total_time_s"] <= 16.0
+    assert metrics["final_heading_error_deg"] <= 0.1
+
+
+def _realignments(trace) -> int:
+    stage = trace.arrays()["stage"]
+    return int(((stage[:-1] == int(Stage.SWIM)) & (stage[1:] == int(Stage.ALIGN))).sum())
+
+
+def test_the_swim_stop_does_not_overshoot_when_frames_bunch():
+    """30 Hz, 100 ms +-20 ms, efficiency 0.8, seed 3 (docs/control.md): frames held back to
+    keep their order arrive 27-64 ms apart; with the stop dead-beat on the mean period
+    (``schedule_gap_periods=1``) a 64 ms gap carries the robot 12 um past the goal, and SWIM
+    hands over to ALIGN twice (17.06 s in all); scheduled for two periods, it stops."""
+    sensor = {
+        "pose_rate_hz": 30,
+        "latency_s": 0.1,
+        "latency_jitter_s": 0.02,
+        "thrust_efficiency": "0.8,0.8,0.8",
+        "seed": 3,
+    }
+    trace, metrics = run_setup(resolve("fig6", overrides=sensor))
+    trace_one, metrics_one = run_setup(
+        resolve("fig6", overrides={**sensor, "schedule_gap_periods": 1.0})
+    )
+    assert _realignments(trace_one) >= 2 and metrics_one["total_time_s"] > 16.0
+    assert _realignments(trace) == 0
     assert metrics["converged"] and metrics["total_time_s"] <= 16.0
     assert metrics["final_heading_error_deg"] <= 0.1

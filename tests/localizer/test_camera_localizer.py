@@ -60,8 +60,8 @@ OUTAGE_LEAD_S = 0.2
 HOLD_FOR_S = 1.0
 # What every mission behind the camera must end within, true errors: 10 um and 0.01 rad (0.57
 # deg). Issue 13 asks 0.1 deg; the shipped defaults miss it in a few runs (one here: 0.112 deg
-# at load 12; 6 of 768 robustness-map runs, docs/robustness_map.md; headless behind this
-# camera 7 of 2000 missions, at most 0.113 deg, i.e. 1.7 % of five-mission runs:
+# at load 12; 7 of 768 robustness-map runs, docs/robustness_map.md; headless behind this
+# camera 3 of 2000 missions, at most 0.102 deg, i.e. 0.75 % of five-mission runs:
 # `python tests/localizer/camera_headless.py --seeds 2000`): the report line prints each
 # mission's figure.
 POSITION_TOLERANCE_M = 10e-6
