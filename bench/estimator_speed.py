@@ -6,13 +6,14 @@ Run from the repository root::
 
 Feeds :class:`helix_control.estimator.PoseEstimator` the frames of a Fig. 6 run behind a
 30 Hz camera with 50 ms latency (and a 100 Hz perfect sensor), with the commands the mission
-gave, and times ``update`` + ``command`` per pose, best of a few repeats. Baseline in the same
-run: ``Mission.update`` with ``estimator=none`` on the same poses (the rest of the per-pose
-controller work).
+gave, and times ``update`` + ``command`` per pose, best of 10 rounds. Baseline in the same
+rounds (the two take turns): ``Mission.update`` with ``estimator=none`` on the same poses (the
+rest of the per-pose controller work).
 """
 
 from __future__ import annotations
 
+import math
 import sys
 import time
 
@@ -25,7 +26,7 @@ from helix_experiments.closed_loop import MissionController, run_closed_loop
 from helix_experiments.experiments import _start_quaternion, resolve
 from helix_sim.plant import Plant
 
-REPEATS = 5
+REPEATS = 10
 
 
 class _Recorder(MissionController):
@@ -51,14 +52,16 @@ def _calls(overrides: dict):
     return recorder.calls, goal
 
 
-def _best_per_call(function, count: int) -> float:
-    best = None
+def _best_per_call(functions, count: int) -> list[float]:
+    """Best wall time per call of each function over ``REPEATS`` rounds, the functions taking
+    turns within each round (the machine's speed drifts: both see the same moments)."""
+    best = [math.inf] * len(functions)
     for _ in range(REPEATS):
-        start = time.perf_counter()
-        function()
-        wall = time.perf_counter() - start
-        best = wall if best is None else min(best, wall)
-    return best / count
+        for index, function in enumerate(functions):
+            start = time.perf_counter()
+            function()
+            best[index] = min(best[index], time.perf_counter() - start)
+    return [wall / count for wall in best]
 
 
 def main() -> int:
@@ -89,8 +92,7 @@ def main() -> int:
             for k, (_, position, orientation, _, _) in enumerate(calls):
                 mission.update(k * 0.01, position, orientation)
 
-        estimator_s = _best_per_call(estimate, len(calls))
-        mission_s = _best_per_call(mission_only, len(calls))
+        estimator_s, mission_s = _best_per_call((estimate, mission_only), len(calls))
         print(
             f"{label}: {len(calls)} poses; estimator {estimator_s * 1e6:.1f} us per pose "
             f"(target <= 50 us); Mission.update without it {mission_s * 1e6:.1f} us "

@@ -45,7 +45,7 @@ from dataclasses import dataclass
 from typing import NamedTuple
 
 from helix_core.kinematics import PlantParams, body_twist_floats, rigid_step_floats
-from helix_core.rotations import quat_exp_floats, quat_multiply_floats, quat_to_axes
+from helix_core.rotations import quat_exp_floats, quat_multiply_floats, quat_x_axis_floats
 
 #: Weight of each new sample in the latency and pose-rate averages.
 _AVERAGE_WEIGHT = 0.1
@@ -272,6 +272,10 @@ class PoseEstimator:
         )
         # (time the rates start acting [s], w1, w2, w3 [Hz]).
         self._commands: deque[tuple[float, float, float, float]] = deque()
+        # The last prediction's state at each command start inside it: (time [s], position,
+        # orientation, u1, u2, u3, activity). The next correction starts from the last one
+        # before its stamp: the same segments, so the same floats, with fewer steps.
+        self._path: list[tuple] = []
         self._latency_s: float | None = None
         self._period_s: float | None = None
         self.rejected = 0
@@ -339,20 +343,31 @@ class PoseEstimator:
         commands = self._commands
         while commands and commands[-1][0] >= t_s:
             commands.pop()  # a command for the same time (or an earlier clock) replaces it
+            self._path = []  # the prediction went through it
         commands.append((t_s, w1, w2, w3))
 
-    def _propagate(self, position, orientation, t0: float, t1: float):
+    def _propagate(
+        self,
+        position,
+        orientation,
+        t0: float,
+        t1: float,
+        integrals: tuple = (0.0, 0.0, 0.0, 0.0),
+        path: list | None = None,
+    ):
         """The pose at ``t1`` from the pose at ``t0`` under the commanded rates, the estimated
         helix efficiencies and the bias.
 
-        Also returns the integrals ``u_i`` of each commanded helix rate over the interval
-        [Hz s] (the efficiencies' regressors) and their activity ``sum |u_i|``.
+        Also returns the integrals ``u_i`` of each commanded helix rate from ``t0`` [Hz s]
+        (the efficiencies' regressors) and their activity ``sum |u_i|``, which start from
+        ``integrals`` ``(u1, u2, u3, activity)``. ``path``: a list that gets the state at
+        each command start before ``t1`` (see ``self._path``).
         """
         bvx, bvy, bvz = self._velocity_bias
         box, boy, boz = self._omega_bias
         e1, e2, e3 = self._efficiency
         plant = self._plant
-        u1 = u2 = u3 = activity = 0.0
+        u1, u2, u3, activity = integrals
         commands = self._commands
         count = len(commands)
         t = t0
@@ -377,6 +392,8 @@ class PoseEstimator:
             t = end
             if t >= t1:
                 break
+            if path is not None:
+                path.append((t, position, orientation, u1, u2, u3, activity))
         return position, orientation, (u1, u2, u3), activity
 
     def _prune(self) -> None:
@@ -423,8 +440,9 @@ class PoseEstimator:
                 self._latency_s += _AVERAGE_WEIGHT * (latency - self._latency_s)
             self._prune()
         stamp = stamp_s if self._stamp_s is None else self._stamp_s
+        self._path = []
         position, orientation, _, _ = self._propagate(
-            self._position, self._orientation, stamp, now_s
+            self._position, self._orientation, stamp, now_s, path=self._path
         )
         return Estimate(
             position,
@@ -447,8 +465,15 @@ class PoseEstimator:
         dt = stamp_s - previous
         period = self._period_s
         self._period_s = dt if period is None else period + _AVERAGE_WEIGHT * (dt - period)
+        start, position, orientation = previous, self._position, self._orientation
+        integrals: tuple = (0.0, 0.0, 0.0, 0.0)
+        for point in self._path:  # the last prediction's way to the stamp, as far as it went
+            if point[0] > stamp_s:
+                break
+            start, position, orientation, integrals = point[0], point[1], point[2], point[3:]
+        self._path = []  # the state changes below
         position, orientation, (u1, u2, u3), activity = self._propagate(
-            self._position, self._orientation, previous, stamp_s
+            position, orientation, start, stamp_s, integrals
         )
         params, plant = self._params, self._plant
         # What a mismatch could add beyond the efficiencies [m], [rad].
@@ -473,7 +498,7 @@ class PoseEstimator:
         )
         # Efficiencies: the innovation along body +X and about the body axes, per unit of the
         # helices' commanded turns (the columns of eqs 21-24 times u_i).
-        x_axis = quat_to_axes(orientation)[0]
+        x_axis = quat_x_axis_floats(orientation)
         along = ex * x_axis[0] + ey * x_axis[1] + ez * x_axis[2]
         c1, yaw = plant.c1_m_per_s_per_hz, plant.yaw_sign * plant.c4
         rows = (
@@ -486,9 +511,11 @@ class PoseEstimator:
         e1, e2_, e3 = self._efficiency
         self._efficiency = (e1 + d1, e2_ + d2, e3 + d3)
         # The motion the new efficiencies explain goes into the pose in full.
-        moved, turned_x, turned_y, turned_z = [
-            h[0] * d1 + h[1] * d2 + h[2] * d3 for h, _, _ in rows
-        ]
+        (h_moved, _, _), (h_x, _, _), (h_y, _, _), (h_z, _, _) = rows
+        moved = h_moved[0] * d1 + h_moved[1] * d2 + h_moved[2] * d3
+        turned_x = h_x[0] * d1 + h_x[1] * d2 + h_x[2] * d3
+        turned_y = h_y[0] * d1 + h_y[1] * d2 + h_y[2] * d3
+        turned_z = h_z[0] * d1 + h_z[1] * d2 + h_z[2] * d3
         xa, ya, za = x_axis
         position = (position[0] + moved * xa, position[1] + moved * ya, position[2] + moved * za)
         ex, ey, ez = ex - moved * xa, ey - moved * ya, ez - moved * za

@@ -47,7 +47,7 @@ from helix_control.laws import (
 )
 from helix_core.kinematics import PlantParams
 from helix_core.parameters import ParamSpec, by_name, check_fields, parse_overrides
-from helix_core.rotations import quat_to_axes
+from helix_core.rotations import quat_to_axes, quat_x_axis_floats
 from helix_core.validation import finite_vector
 
 LAWS = ("p", "pi", "fuzzy_pi", "proposed")
@@ -938,7 +938,7 @@ class Mission:
             and estimator.innovation_noise_ratio >= _QUIET_INNOVATION_RATIO
         ):
             return False
-        x_axis = quat_to_axes(seen[1])[0]
+        x_axis = quat_x_axis_floats(seen[1])
         # The heading error has two axes' worth of estimation error.
         margin = self._params.hold_confidence_sigmas * math.sqrt(2.0) * seen[2]
         return heading_error_unchecked(x_axis, self._goal_floats[1]) + margin <= (

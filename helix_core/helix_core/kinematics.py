@@ -35,6 +35,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
+from functools import cached_property
 
 import numpy as np
 
@@ -97,7 +98,7 @@ class PlantParams:
     def __post_init__(self) -> None:
         check_fields(self, PLANT_PARAMETERS)
 
-    @property
+    @cached_property  # read on every step of the plant and the estimator
     def c1_m_per_s_per_hz(self) -> float:
         """C1 in SI [m s^-1 Hz^-1]."""
         return self.c1 * 1.0e-3
@@ -107,7 +108,7 @@ class PlantParams:
         """Helix axis offset ``a`` in SI [m]."""
         return self.helix_offset_mm * 1.0e-3
 
-    @property
+    @cached_property  # read on every step of the plant and the estimator
     def yaw_sign(self) -> float:
         """+1 for ``C4 (w2 - w3)``, -1 for the printed ``C4 (w3 - w2)``."""
         return -1.0 if self.printed_yaw_sign else 1.0

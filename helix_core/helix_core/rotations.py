@@ -9,9 +9,9 @@ Conventions
 - Rotation vectors are axis * angle [rad].
 
 Conversions off the per-pose path use ``scipy.spatial.transform.Rotation``; the functions the
-controller and the plant call on every step (``quat_to_axes``, ``quat_multiply``,
-``quat_from_rotvec``, ``quat_rotate``) are plain floats, where array calls cost more than the
-arithmetic.
+controller and the plant call on every step (``quat_to_axes``, ``quat_x_axis_floats``,
+``quat_multiply``, ``quat_from_rotvec``, ``quat_rotate``) are plain floats, where array calls
+cost more than the arithmetic.
 """
 
 from __future__ import annotations
@@ -77,6 +77,14 @@ def quat_to_axes(q_xyzw) -> tuple[tuple[float, float, float], ...]:
         (2 * (x * y - z * w), 1 - 2 * (x * x + z * z), 2 * (y * z + x * w)),
         (2 * (x * z + y * w), 2 * (y * z - x * w), 1 - 2 * (x * x + y * y)),
     )
+
+
+def quat_x_axis_floats(q_xyzw: tuple) -> tuple[float, float, float]:
+    """Body +X (the approach vector) of a unit quaternion float tuple ``(x, y, z, w)`` in
+    world coordinates: the first column of :func:`quat_to_axes`, for the per-pose paths that
+    need no other axis."""
+    x, y, z, w = q_xyzw
+    return (1 - 2 * (y * y + z * z), 2 * (x * y + z * w), 2 * (x * z - y * w))
 
 
 def quat_to_matrix(q_xyzw) -> np.ndarray:

@@ -162,6 +162,45 @@ def test_the_helix_efficiencies_are_learned_and_predicted(efficiency):
     assert worst_rad < 1e-4
 
 
+class _FullPropagation(PoseEstimator):
+    """The estimator without the reuse of the last prediction's path: every correction
+    propagates from the newest stamp."""
+
+    def _correct(self, *args) -> None:
+        self._path = []
+        super()._correct(*args)
+
+
+def test_the_correction_from_the_last_prediction_gives_the_same_floats():
+    """A correction that starts from the last prediction's state at a command start ends on
+    the same floats as one that propagates the whole interval, also after a command replaced
+    one the prediction went through, when a prediction ends between commands, and with
+    out-of-order frames in between."""
+    rng = np.random.default_rng(5)
+    plant = Plant(config_from_overrides({"thrust_efficiency": "1.1,0.9,1", "seed": 2}))
+    reused, full = PoseEstimator(PlantParams()), _FullPropagation(PlantParams())
+    history = []
+    for k in range(400):
+        history.append((plant.time_s, *_pose(plant)))
+        now = plant.time_s
+        if k >= 12 and k % 3 == 0:  # frames 0-110 ms old, in and out of order
+            stamp, position, orientation = history[k - int(rng.integers(0, 12))]
+            noisy = tuple(c + 2e-6 * rng.standard_normal() for c in position)
+            # Every other prediction ends between two commands, not at one.
+            until = now + 0.004 * (k % 2)
+            assert reused.update(stamp, noisy, orientation, until) == full.update(
+                stamp, noisy, orientation, until
+            )
+        rates = _rates(k)
+        for estimator in (reused, full):
+            if k % 50 == 25:  # a command for an earlier time replaces the newest ones
+                estimator.command(now - 0.025, rates)
+            estimator.command(now, rates)
+        plant.step(rates, 0.01)
+    assert reused.efficiency == full.efficiency
+    assert reused.rejected == full.rejected > 0
+
+
 def test_out_of_order_and_repeated_frames_are_ignored():
     estimator = PoseEstimator(PlantParams())
     estimator.update(1.0, (1e-3, 0.0, 0.0), START, 1.05)
