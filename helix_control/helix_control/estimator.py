@@ -27,6 +27,9 @@ present, exact pose. :class:`PoseEstimator` closes that gap:
 - Frames with a stamp at or before the newest one already used (out of order, repeated) are
   counted and ignored (the newer information is already in); a dropped frame only lengthens
   the prediction; a late frame is predicted over its full latency.
+- A correction starts from the last prediction's state at its last command start before the
+  new stamp, where the prediction got to with the same state and commands: the same
+  segments, so the same floats, with fewer steps when the latency exceeds the frame period.
 - It measures the latency (``now_s - stamp``) and the pose rate (stamps per second) with
   exponential averages; parameters may fix either.
 - It measures how the orientation innovations compare with the assumed angle noise

@@ -1,0 +1,135 @@
+"""Where a Fig. 6 run's ORIENT time goes, frame by frame: the TRUE approach error against the
+filtered one the HOLD check reads, the filter's std, and the two waits of that check.
+
+Run from the repository root (after ``source env.sh``)::
+
+    python bench/settle_trace.py [--param NAME=VALUE ...] [--from-s 0] [--every 1]
+    python bench/settle_trace.py --bound
+
+Runs ``experiment fig6`` with the same ``--param`` overrides through the same closed loop
+(what :func:`helix_experiments.experiments.run_mission` builds) and prints one line per
+ORIENT frame from ``--from-s`` on (every ``--every``-th): the time the rates act [s]; the
+TRUE approach error and the filtered one at the newest stamp (``Mission.filtered_pose``)
+[deg]; the filter's per-axis std there [deg]; the bias settle ratio (HOLD waits while it
+exceeds ``hold_settle_factor``) and the innovation noise ratio (the wait is skipped below
+0.1); the law's Kp and Ki. HOLD opens once the filtered error plus ``hold_confidence_sigmas``
+x sqrt 2 x the std is within the angle tolerance on ``hold_confirm_frames`` frames in a row.
+
+``--bound`` runs no mission: it steps the shipped estimator's orientation filter (the
+``_AxisFilter`` of :class:`helix_control.estimator.PoseEstimator`, shipped noise model) over
+still frames at 30, 60, 100 and 500 Hz from its state after ORIENT's turn (std 1.8 mrad, rate
+bias std 8.8 mrad/s, from a trace of a 30 Hz run) and prints its per-axis std after 0.5, 1
+and 3 s (and at 30 Hz for a filter that knew the rate bias), with the chance that a filter
+that exact and centred (filtered error 0) leaves the TRUE approach error beyond 0.1 deg: the
+2-D error is then Rayleigh, ``exp(-(r / std)^2 / 2)`` with ``r`` = 0.1 deg.
+"""
+
+from __future__ import annotations
+
+import argparse
+import math
+import sys
+
+import numpy as np
+import source_paths  # noqa: F401  (the helix sources on sys.path)
+
+from helix_control.estimator import EstimatorParams, _AxisFilter
+from helix_control.geometry import heading_error_unchecked
+from helix_control.mission import Goal, Stage
+from helix_core.rotations import quat_x_axis_floats
+from helix_experiments.closed_loop import MissionController, run_closed_loop
+from helix_experiments.experiment import parse_overrides
+from helix_experiments.experiments import _start_quaternion, resolve, trace_metrics
+from helix_sim.plant import Plant
+
+
+class _Recorder(MissionController):
+    """The mission controller, keeping what the HOLD check saw at each frame."""
+
+    def __init__(self, *args):
+        super().__init__(*args)
+        self.frames: list[tuple] = []
+
+    def update(self, stamp_s, position, orientation, now_s):
+        step = super().update(stamp_s, position, orientation, now_s)
+        mission, seen = self.mission, self.mission.filtered_pose
+        estimator = mission.estimator
+        if seen is not None and estimator is not None:
+            filtered = heading_error_unchecked(quat_x_axis_floats(seen[1]), self.target)
+            self.frames.append(
+                (
+                    now_s,
+                    step.stage,
+                    filtered,
+                    seen[2],
+                    estimator.bias_settle_ratio,
+                    estimator.innovation_noise_ratio,
+                    step.kp,
+                    step.ki,
+                )
+            )
+        return step
+
+
+def print_bound() -> None:
+    """The ``--bound`` table (see the module docstring)."""
+    params, band_rad = EstimatorParams(), math.radians(0.1)
+    print("command: python bench/settle_trace.py --bound")
+    print("pose rate  filter std [mrad] and P(true > 0.1 deg) after still frames for")
+    for rate_hz, bias_known in [(rate, False) for rate in (30, 60, 100, 500)] + [(30, True)]:
+        # The shipped filter, or one that knows the rate bias (no bias std, no bias walk).
+        bias_process = 0.0 if bias_known else params.bias_process_radps2
+        angle = _AxisFilter(params.angle_noise_rad, params.angle_process_radps, bias_process, 0.0)
+        angle.p_ee, angle.p_eb = 1.8e-3**2, 0.0
+        angle.p_bb = 0.0 if bias_known else 8.8e-3**2
+        cells, frame = [], 0
+        for settle_s in (0.5, 1.0, 3.0):
+            while frame < round(settle_s * rate_hz):
+                angle.predict(1.0 / rate_hz, 0.0)
+                angle.update()
+                frame += 1
+            std = math.sqrt(angle.p_ee)
+            chance = math.exp(-0.5 * (band_rad / std) ** 2)
+            cells.append(f"{settle_s:g} s: {std * 1e3:.3f} ({chance:.2%})")
+        label = f"{rate_hz:6d} Hz" + (", bias known" if bias_known else "")
+        print(f"{label}  " + "   ".join(cells))
+
+
+def main() -> int:
+    parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    parser.add_argument("--param", action="append", default=[], metavar="NAME=VALUE")
+    parser.add_argument("--from-s", type=float, default=0.0, metavar="S")
+    parser.add_argument("--every", type=int, default=1, metavar="N")
+    parser.add_argument("--bound", action="store_true", help="the filter's bound, no mission")
+    args = parser.parse_args()
+    if args.bound:
+        print_bound()
+        return 0
+    setup = resolve("fig6", overrides=parse_overrides(args.param))
+    case = setup.case
+    goal = Goal(np.array(case.goal_position_m), np.array(case.target_approach))
+    recorder = _Recorder(setup.params, goal)
+    plant = Plant(setup.sim, initial_orientation_xyzw=_start_quaternion(case.start_approach))
+    trace = run_closed_loop(plant, recorder, 60.0)
+    metrics = trace_metrics(
+        trace, case.target_approach, case.goal_position_m, setup.params.angle_tolerance_rad
+    )
+    print(f"command: python bench/settle_trace.py {' '.join('--param ' + p for p in args.param)}")
+    print(f"stage times {metrics['stage_times_s']}, HOLD at {metrics['total_time_s']} s")
+    arrays = trace.arrays()
+    true_deg = np.degrees(arrays["approach_error_rad"])
+    print("time [s]  true [deg]  filtered [deg]  std [deg]  bias settle  innovation  Kp  Ki")
+    orient = [frame for frame in recorder.frames if frame[1] == int(Stage.ORIENT)]
+    for index, (now_s, _, filtered, std, settle, innovation, kp, ki) in enumerate(orient):
+        if now_s < args.from_s or index % args.every:
+            continue
+        row = min(int(np.searchsorted(arrays["time_s"], now_s)), true_deg.size - 1)
+        print(
+            f"{now_s:8.3f}  {true_deg[row]:10.3f}  {math.degrees(filtered):14.3f}  "
+            f"{math.degrees(std):9.3f}  {settle:11.2f}  {innovation:10.2f}  {kp:5.0f}  {ki:5.0f}"
+        )
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
