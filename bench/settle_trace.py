@@ -19,9 +19,11 @@ x sqrt 2 x the std is within the angle tolerance on ``hold_confirm_frames`` fram
 ``_AxisFilter`` of :class:`helix_control.estimator.PoseEstimator`, shipped noise model) over
 still frames at 30, 60, 100 and 500 Hz from its state after ORIENT's turn (std 1.8 mrad, rate
 bias std 8.8 mrad/s, from a trace of a 30 Hz run) and prints its per-axis std after 0.5, 1
-and 3 s (and at 30 Hz for a filter that knew the rate bias), with the chance that a filter
-that exact and centred (filtered error 0) leaves the TRUE approach error beyond 0.1 deg: the
-2-D error is then Rayleigh, ``exp(-(r / std)^2 / 2)`` with ``r`` = 0.1 deg.
+and 3 s (and at 30 Hz for a filter that knew the rate bias), beside the std of its actual
+error when the true attitude and bias stay constant (the filter's gains applied to the
+frames' noise alone: its own std assumes a wandering bias), each with the chance that an
+estimate centred on the goal (filtered error 0) leaves the TRUE approach error beyond 0.1
+deg: the 2-D error is then Rayleigh, ``exp(-(r / std)^2 / 2)`` with ``r`` = 0.1 deg.
 """
 
 from __future__ import annotations
@@ -74,23 +76,39 @@ class _Recorder(MissionController):
 def print_bound() -> None:
     """The ``--bound`` table (see the module docstring)."""
     params, band_rad = EstimatorParams(), math.radians(0.1)
+    noise_variance = params.angle_noise_rad**2
     print("command: python bench/settle_trace.py --bound")
-    print("pose rate  filter std [mrad] and P(true > 0.1 deg) after still frames for")
+    print(
+        "pose rate  per-axis std [mrad] the filter reports / its actual error with a constant "
+        "true bias, and P(true > 0.1 deg) for each, after still frames for"
+    )
     for rate_hz, bias_known in [(rate, False) for rate in (30, 60, 100, 500)] + [(30, True)]:
         # The shipped filter, or one that knows the rate bias (no bias std, no bias walk).
         bias_process = 0.0 if bias_known else params.bias_process_radps2
         angle = _AxisFilter(params.angle_noise_rad, params.angle_process_radps, bias_process, 0.0)
         angle.p_ee, angle.p_eb = 1.8e-3**2, 0.0
         angle.p_bb = 0.0 if bias_known else 8.8e-3**2
+        # The actual covariance of (attitude error, bias error) under the filter's gains when
+        # the true attitude and bias stay constant (no walk, only the frames' noise).
+        actual = np.diag([angle.p_ee, angle.p_bb])
+        dt_s = 1.0 / rate_hz
+        carry = np.array([[1.0, dt_s], [0.0, 1.0]])
         cells, frame = [], 0
         for settle_s in (0.5, 1.0, 3.0):
             while frame < round(settle_s * rate_hz):
-                angle.predict(1.0 / rate_hz, 0.0)
-                angle.update()
+                angle.predict(dt_s, 0.0)
+                k_error, k_bias = angle.update()
+                correct = np.array([[1.0 - k_error, 0.0], [-k_bias, 1.0]])
+                gains = np.array([[k_error], [k_bias]])
+                actual = correct @ carry @ actual @ carry.T @ correct.T
+                actual += noise_variance * (gains @ gains.T)
                 frame += 1
-            std = math.sqrt(angle.p_ee)
-            chance = math.exp(-0.5 * (band_rad / std) ** 2)
-            cells.append(f"{settle_s:g} s: {std * 1e3:.3f} ({chance:.2%})")
+            stds = math.sqrt(angle.p_ee), math.sqrt(actual[0, 0])
+            chances = [math.exp(-0.5 * (band_rad / std) ** 2) for std in stds]
+            cells.append(
+                f"{settle_s:g} s: {stds[0] * 1e3:.3f} / {stds[1] * 1e3:.3f} "
+                f"({chances[0]:.2%} / {chances[1]:.2%})"
+            )
         label = f"{rate_hz:6d} Hz" + (", bias known" if bias_known else "")
         print(f"{label}  " + "   ".join(cells))
 
