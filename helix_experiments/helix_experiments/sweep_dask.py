@@ -32,11 +32,26 @@ LOCAL_CLUSTER_CONFIG = {
 }
 
 
+#: What a worker logs, with a traceback, when its heartbeat finds the scheduler gone.
+_HEARTBEAT_FAILED = "Failed to communicate with scheduler during heartbeat"
+
+
+class SchedulerGoneFilter(logging.Filter):
+    """Drops a worker's heartbeat failure: for an embedded cluster the scheduler lives in the
+    sweep's own process and is gone only while the sweep closes it (a Ctrl-C, the end), when
+    a heartbeat already on its way fails and ``distributed`` would print a traceback."""
+
+    def filter(self, record: logging.LogRecord) -> bool:
+        return not record.getMessage().startswith(_HEARTBEAT_FAILED)
+
+
 class IgnoreCtrlC(WorkerPlugin):
-    """Dask worker plugin: a LocalCluster's workers leave Ctrl-C to the client.
+    """Dask worker plugin: a LocalCluster's workers leave Ctrl-C and their closing to the
+    client.
 
     A Ctrl-C in a terminal reaches every process of the group; the client stops the sweep and
-    closes the cluster, so the workers need not (and would only print tracebacks).
+    closes the cluster, so the workers need not (and would only print tracebacks), and the
+    heartbeat that meets the closed scheduler is not reported (:class:`SchedulerGoneFilter`).
     """
 
     name = "helix-ignore-ctrl-c"
@@ -45,6 +60,7 @@ class IgnoreCtrlC(WorkerPlugin):
         """Ignore SIGINT in the worker process (its event loop runs in the main thread)."""
         if threading.current_thread() is threading.main_thread():
             signal.signal(signal.SIGINT, signal.SIG_IGN)
+        logging.getLogger("distributed.worker").addFilter(SchedulerGoneFilter())
 
 
 @contextlib.contextmanager

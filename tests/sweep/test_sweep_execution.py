@@ -6,6 +6,7 @@ The distributed tests use the real LocalCluster of ``sweep`` (2 worker processes
 from __future__ import annotations
 
 import dataclasses
+import logging
 import os
 import signal
 import subprocess
@@ -199,6 +200,26 @@ def test_ctrl_c_stops_cleanly_leaving_whole_rows_and_the_rerun_completes(tmp_pat
     args += ["--workers", "2", "--out", out]
     # as a terminal's Ctrl-C: SIGINT to the whole process group, the workers too
     stop_midway_then_resume(out, args, lambda pid: os.killpg(pid, signal.SIGINT), 100)
+
+
+def test_the_workers_do_not_report_a_heartbeat_that_meets_the_closed_scheduler(client):
+    """The race behind a traceback in the Ctrl-C test's output (once in a fresh-clone CI
+    run): the client closes the embedded cluster while a worker's heartbeat is under way."""
+    from helix_experiments.sweep_dask import SchedulerGoneFilter
+
+    def filters() -> list[str]:
+        return [type(f).__name__ for f in logging.getLogger("distributed.worker").filters]
+
+    assert all("SchedulerGoneFilter" in names for names in client.run(filters).values())
+
+    def record(message: str) -> logging.LogRecord:
+        return logging.LogRecord("distributed.worker", logging.ERROR, "", 0, message, (), None)
+
+    scheduler_gone = SchedulerGoneFilter()
+    assert not scheduler_gone.filter(
+        record("Failed to communicate with scheduler during heartbeat.")
+    )
+    assert scheduler_gone.filter(record("Unexpected exception during heartbeat. Closing worker."))
 
 
 def test_sigterm_stops_an_in_process_sweep_cleanly_too(tmp_path):
