@@ -186,11 +186,13 @@ def test_helix_graph_bad_options_exit_2_then_it_runs_the_loop_and_stops(ros_cont
     assert all(gone(pid) for pid in pids)
 
 
-def _start_graph_with_bridge(context, env, recording: Path):
+def _start_graph_with_bridge(context, env, recording: Path, states_wanted: int = 1):
     """`helix graph --bridge` in its own session (like a terminal job); waits until the ROS
     graph is connected and every node spins: the bridge's status is out (it comes from its
-    spin), the simulator publishes poses and the controller answers them (seen from
-    ``context``)."""
+    spin), the simulator publishes poses and the controller has answered ``states_wanted`` of
+    them (seen from ``context``, by one probe node: a second one made later in the same
+    context once received no state in 60 s of a CI run while the controller published
+    them)."""
     specs = graph_nodes(GraphOptions(bridge=True))
     graph = subprocess.Popen(
         [
@@ -218,11 +220,28 @@ def _start_graph_with_bridge(context, env, recording: Path):
             executor,
             lambda: (
                 graph.poll() is not None
-                or (status and states and not missing_connections(probe, specs))
+                or (
+                    status
+                    and len(states) >= states_wanted
+                    and not missing_connections(probe, specs)
+                )
             ),
             90.0,
         )
     return graph, up, status
+
+
+def _stop(graph: subprocess.Popen) -> None:
+    """Stop a `helix graph` still running: SIGINT to its group first (its supervisor stops the
+    nodes, which run in sessions of their own), SIGKILL only if that does not end it."""
+    if graph.poll() is not None:
+        return
+    os.killpg(graph.pid, signal.SIGINT)
+    try:
+        graph.wait(30.0)
+    except subprocess.TimeoutExpired:
+        os.killpg(graph.pid, signal.SIGKILL)
+        graph.wait()
 
 
 def _logs(folder: Path) -> str:
@@ -231,20 +250,15 @@ def _logs(folder: Path) -> str:
 
 def test_helix_graph_bridge_records_the_scene_in_the_namespace(ros_context, ros_env, tmp_path):
     recording = tmp_path / "graph.rrd"
-    graph, up, status = _start_graph_with_bridge(ros_context, ros_env, recording)
+    # Up once the loop has run 50 poses: the scene fills.
+    graph, up, status = _start_graph_with_bridge(ros_context, ros_env, recording, 50)
     try:
         assert up and graph.poll() is None, _logs(tmp_path / "logs")
         assert status[-1].name == "/helix/rerun_bridge"
-        probe = Probe(ros_context)
-        states = probe.listen(ControllerState, "controller_state", STATE_QOS)
-        with spinning(ros_context, probe) as executor:  # the loop runs: the scene fills
-            assert spin_until(executor, lambda: len(states) >= 50, 60.0)
         os.killpg(graph.pid, signal.SIGINT)
         output, _ = graph.communicate(timeout=60)
     finally:
-        if graph.poll() is None:
-            os.killpg(graph.pid, signal.SIGKILL)
-            graph.wait()
+        _stop(graph)
     assert graph.returncode == 0, output + _logs(tmp_path / "logs")
     assert f"recording {recording}" in output
     rec = read_recording(recording)
@@ -270,9 +284,7 @@ def graph_trial(domain_id: int, folder: Path, target: str, signals) -> str:
                 send(graph, target, signals)
             output, _ = graph.communicate(timeout=60)
         finally:
-            if graph.poll() is None:
-                os.killpg(graph.pid, signal.SIGKILL)
-                graph.wait()
+            _stop(graph)
     finally:
         rclpy.try_shutdown(context=context)
     logs = _logs(folder / "logs")
