@@ -374,8 +374,7 @@ def test_fig6_mission_and_outage_behind_a_camera_like_localizer(ros_context, ros
             back, first_back = next(
                 (t, _stamp(m)) for t, m in recorder.frames if _stamp(m) >= outage_start + OUTAGE_S
             )
-            during = [m.data for t, m in recorder.rates if fault_receipt <= t < back]
-            assert during and all(list(d) == [0.0, 0.0, 0.0] for d in during)
+            during = [tuple(m.data) for t, m in recorder.rates if fault_receipt <= t < back]
 
             # -- recovery --------------------------------------------------------------------
             assert spin_until(
@@ -383,6 +382,18 @@ def test_fig6_mission_and_outage_behind_a_camera_like_localizer(ros_context, ros
                 lambda: recorder.stage_held_for(HOLD, HOLD_FOR_S, after_s=back) or not alive(),
                 60.0,
             ), logs()
+            # Zero rates until the camera is back, but for the answers to frames back: the
+            # controller can get a frame and answer it before the probe (loaded) gets the
+            # same frame (once in a fresh-clone CI run). Every state stamped in the outage is
+            # a FAULT with zero rates.
+            answers_back = {
+                tuple(m.rates_hz) for _, m in recorder.states if _stamp(m) >= first_back
+            }
+            assert during and all(d == (0.0, 0.0, 0.0) or d in answers_back for d in during)
+            inside = [m for _, m in recorder.states if _stamp(fault) <= _stamp(m) < first_back]
+            assert inside and all(
+                m.stage == FAULT and list(m.rates_hz) == [0.0, 0.0, 0.0] for m in inside
+            )
             after = [m for _, m in recorder.states if _stamp(m) >= first_back]
             recovered = next(_stamp(m) for m in after if m.stage == HOLD)
             path = [m.stage_name for m in after if _stamp(m) <= recovered]
