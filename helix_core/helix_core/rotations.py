@@ -73,7 +73,7 @@ def quat_to_axes(q_xyzw) -> tuple[tuple[float, float, float], ...]:
     per-pose path, where array calls cost more than the arithmetic."""
     x, y, z, w = map(float, q_xyzw)
     return (
-        (1 - 2 * (y * y + z * z), 2 * (x * y + z * w), 2 * (x * z - y * w)),
+        quat_x_axis_floats((x, y, z, w)),
         (2 * (x * y - z * w), 1 - 2 * (x * x + z * z), 2 * (y * z + x * w)),
         (2 * (x * z + y * w), 2 * (y * z - x * w), 1 - 2 * (x * x + y * y)),
     )
