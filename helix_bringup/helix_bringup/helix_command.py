@@ -39,6 +39,7 @@ from helix_bringup.graph import (
 )
 from helix_bringup.supervisor import SignalLatch, Supervisor
 from helix_core.cli import Parser, UsageError
+from helix_ros import lifeline
 
 #: Executables that run as ``helix NAME`` and by their own name (links in bin/); looked up in
 #: every helix package, so a tool works as soon as some package installs it.
@@ -200,6 +201,7 @@ def cmd_graph(args: list[str]) -> int:
     except LookupError as error:  # includes ament_index's PackageNotFoundError
         return _fail(f"{error}; {_not_sourced()}", 1)
     latch = SignalLatch().install()
+    lifeline.watch(lambda text: print(f"helix: {text}", file=sys.stderr, flush=True))
     supervisor = Supervisor(environment(), log_dir)
     status = 0
     try:

@@ -45,6 +45,7 @@ from helix_bringup.summary import format_summary, graph_metrics
 from helix_bringup.supervisor import SignalLatch, StopTimeouts, Supervisor
 from helix_core.cli import Parser, UsageError, parse_overrides
 from helix_experiments.experiments import Setup
+from helix_ros import lifeline
 
 DEFAULT_REAL_TIME_FACTOR = 1.0
 DEFAULT_TIMEOUT_S = 120.0
@@ -593,6 +594,7 @@ def run(args, latch: SignalLatch) -> int:
 def main(argv=None) -> int:
     """The ``main_job`` entry point; the exit status of the module docstring."""
     latch = SignalLatch().install()  # first, so no signal finds Python's default handler
+    lifeline.watch(lambda text: print(f"main job: {text}", file=sys.stderr, flush=True))
     try:
         args = build_parser().parse_args(argv)
         return run(args, latch)

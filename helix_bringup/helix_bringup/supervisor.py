@@ -1,6 +1,7 @@
 """The one process supervisor of helix: start node processes, watch them, stop them all.
 
-Used by ``helix graph``, the main job and the graph tests. ROS-free (standard library only).
+Used by ``helix graph``, the main job and the graph tests. ROS-free (standard library, and
+:mod:`helix_ros.lifeline`, which is standard library only).
 
 - Each child starts in a session (and process group) of its own, so a Ctrl-C in the
   terminal, or ``timeout -s INT`` / ``kill`` on the supervisor's group, reaches the supervisor
@@ -8,6 +9,8 @@ Used by ``helix graph``, the main job and the graph tests. ROS-free (standard li
   what made rclpy nodes die with a ``KeyboardInterrupt`` traceback).
 - Stopping escalates per child group: SIGINT, then SIGTERM, then SIGKILL, each after its
   timeout; anything a child left in its group is killed at the end.
+- Each child holds a lifeline (:mod:`helix_ros.lifeline`): a helix node stops by itself once
+  the supervisor is gone, even when the supervisor was killed and could not stop it.
 - A child's stdout and stderr go to a log file (``log_dir/<name>.log``), or to the
   supervisor's own when ``log_dir`` is None (the terminal, like ``ros2 launch``'s screen).
 - :class:`SignalLatch` turns SIGINT/SIGTERM into a flag the caller polls: the first signal
@@ -26,6 +29,8 @@ from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
 from pathlib import Path
 from typing import IO
+
+from helix_ros.lifeline import Lifeline
 
 
 @dataclass(frozen=True)
@@ -68,6 +73,7 @@ class Child:
         env: Mapping[str, str],
         log_path: Path | None,
         cwd: Path | None = None,
+        pass_fds: tuple[int, ...] = (),
     ):
         self.name = name
         self.argv = [str(a) for a in argv]
@@ -82,6 +88,7 @@ class Child:
                 stdout=self._log,
                 stderr=subprocess.STDOUT if self._log is not None else None,
                 start_new_session=True,
+                pass_fds=pass_fds,
             )
         #: The signals the supervisor sent, in order (SIGINT, then maybe SIGTERM, SIGKILL).
         self.signals_sent: list[int] = []
@@ -136,6 +143,7 @@ class Supervisor:
         self.log_dir = log_dir
         self.timeouts = timeouts
         self.children: list[Child] = []
+        self._lifeline: Lifeline | None = None  # made with the first child, closed by stop()
         if log_dir is not None:
             log_dir.mkdir(parents=True, exist_ok=True)
 
@@ -144,7 +152,10 @@ class Supervisor:
         if any(child.name == name for child in self.children):
             raise ValueError(f"a child named {name!r} exists already")
         log_path = None if self.log_dir is None else self.log_dir / f"{name}.log"
-        child = Child(name, argv, self.env, log_path, cwd)
+        if self._lifeline is None:
+            self._lifeline = Lifeline()
+        env = {**self.env, **self._lifeline.environment}
+        child = Child(name, argv, env, log_path, cwd, self._lifeline.pass_fds)
         self.children.append(child)
         return child
 
@@ -180,6 +191,9 @@ class Supervisor:
         for child in self.children:
             child.signal_group(signal.SIGKILL)  # anything the child left in its group
             child.close_log()
+        if self._lifeline is not None:
+            self._lifeline.close()
+            self._lifeline = None
         return {child.name: child.process.wait() for child in self.children}
 
     def __enter__(self) -> Supervisor:

@@ -12,6 +12,8 @@ import rclpy
 from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
 from rclpy.node import Node
 
+from helix_ros import lifeline
+
 #: Set for every helix node process unless already set. Fast DDS (the default middleware)
 #: publishes asynchronously by default: a write wakes a background thread that sends the
 #: sample. Synchronous mode sends from the publishing thread; on loopback that cut the
@@ -136,7 +138,9 @@ def run_node(make_node: Callable[[], Node], name: str, args=None) -> int:
     function starts give exit status 0 and no traceback (a signal before the node is built
     stops it before it spins; further ones during shutdown are ignored). A teardown that
     takes longer than :data:`SHUTDOWN_HANG_S` dumps the stacks and exits 1; a crash dumps
-    them too (``faulthandler``), into the node's stderr (its log under a supervisor).
+    them too (``faulthandler``), into the node's stderr (its log under a supervisor). Under a
+    helix supervisor the node also stops as on SIGINT once the supervisor is gone
+    (:mod:`helix_ros.lifeline`).
 
     Returns
     -------
@@ -161,6 +165,7 @@ def run_node(make_node: Callable[[], Node], name: str, args=None) -> int:
         rclpy.try_shutdown()  # a signal shut the context down while the node was built
         stop.ignore()
         return 0
+    lifeline.watch(rclpy.logging.get_logger(name).warning)
     try:
         _spin_until_stopped(node, stop)
     except (KeyboardInterrupt, ExternalShutdownException):

@@ -180,3 +180,81 @@ def test_a_child_stops_on_sigint_even_when_the_supervisor_ignores_it():
     out, err = process.communicate(timeout=30)
     assert process.returncode == 0, err
     assert out.strip() == "codes {'sleeper': -2}"
+
+
+#: A supervisor with one child that watches its lifeline (as every helix node does), killed
+#: by the test: it prints the child's pid, then waits to be killed.
+LIFELINE_SCRIPT = """
+    import os, sys, time
+    from pathlib import Path
+    from helix_bringup.supervisor import Supervisor
+    supervisor = Supervisor(os.environ, Path(sys.argv[1]))
+    child = supervisor.start("watcher", [sys.executable, "-c", sys.argv[2]])
+    print(child.pid, flush=True)
+    time.sleep(60)
+"""
+
+#: Watches its lifeline; on the SIGINT that follows the supervisor's end it exits with 7.
+WATCHER = (
+    "import signal, sys, time; from helix_ros import lifeline; "
+    "signal.signal(signal.SIGINT, lambda *_: sys.exit(7)); "
+    "lifeline.watch(lambda text: print(text, flush=True)); "
+    "print('watching', flush=True); time.sleep(60)"
+)
+
+
+def test_a_child_stops_when_its_supervisor_is_killed(tmp_path):
+    process = subprocess.Popen(
+        [*_python(LIFELINE_SCRIPT), str(tmp_path), WATCHER],
+        stdout=subprocess.PIPE,
+        text=True,
+        start_new_session=True,
+        env=dict(os.environ, PYTHONPATH=os.pathsep.join(sys.path)),
+    )
+    try:
+        child_pid = int(process.stdout.readline())
+        log = tmp_path / "watcher.log"
+        assert _wait_for(lambda: "watching" in log.read_text()), log.read_text()
+        assert _alive(child_pid)
+        process.kill()  # SIGKILL: the supervisor runs no stop of its own
+        process.wait(10)
+        assert _wait_for(lambda: not _alive(child_pid), 10.0), log.read_text()
+    finally:
+        if process.poll() is None:
+            process.kill()
+    assert "the supervisor is gone" in log.read_text()
+
+
+def test_stop_closes_the_lifeline_and_children_do_not_pass_it_on(tmp_path):
+    def open_fds() -> int:
+        return len(os.listdir("/proc/self/fd"))
+
+    before = open_fds()
+    supervisor = Supervisor(os.environ, tmp_path, FAST)
+    child = supervisor.start(
+        "env",
+        _python(
+            """
+            import os
+            from helix_ros import lifeline
+            print("given", lifeline.ENVIRONMENT_VARIABLE in os.environ, flush=True)
+            lifeline.watch(print)
+            print("kept", lifeline.ENVIRONMENT_VARIABLE in os.environ, flush=True)
+            """
+        ),
+    )
+    assert _wait_for(lambda: child.returncode is not None), child.output()
+    assert child.output().split() == ["given", "True", "kept", "False"]
+    supervisor.stop()
+    assert open_fds() == before
+
+
+def test_a_lifeline_that_names_no_pipe_is_reported_and_ignored(monkeypatch):
+    from helix_ros import lifeline
+
+    said = []
+    monkeypatch.setenv(lifeline.ENVIRONMENT_VARIABLE, "not a descriptor")
+    lifeline.watch(said.append)
+    monkeypatch.setenv(lifeline.ENVIRONMENT_VARIABLE, "0")  # stdin: no pipe under pytest
+    lifeline.watch(said.append)
+    assert len(said) == 2 and all("names no inherited pipe" in text for text in said), said

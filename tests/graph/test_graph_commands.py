@@ -5,10 +5,12 @@ process group as `timeout -s INT` sends it)."""
 
 from __future__ import annotations
 
+import contextlib
 import os
 import re
 import signal
 import subprocess
+import time
 from pathlib import Path
 
 import numpy as np
@@ -266,6 +268,33 @@ def test_helix_graph_bridge_records_the_scene_in_the_namespace(ros_context, ros_
     _, translations = rec.series("world/robot", "Transform3D:translation")
     _, rates = rec.series("plots/rates", "Scalars:scalars")
     assert len(translations) >= 50 and len(rates) >= 50  # not the empty scene of before
+
+
+def test_helix_graph_nodes_stop_when_its_supervisor_is_killed(ros_context, ros_env, tmp_path):
+    """SIGKILL runs no stop: each node sees its lifeline to the supervisor close
+    (helix_ros.lifeline), stops as on SIGINT, and the bridge still closes its recording."""
+    recording = tmp_path / "graph.rrd"
+    graph, up, _ = _start_graph_with_bridge(ros_context, ros_env, recording)
+    pids: list[int] = []
+    try:
+        assert up and graph.poll() is None, _logs(tmp_path / "logs")
+        graph.kill()  # the supervisor alone: its nodes run in sessions of their own
+        output, _ = graph.communicate(timeout=60)
+        pids = _graph_pids(output)
+        assert len(pids) == 3
+        deadline = time.monotonic() + 30.0
+        while not all(gone(pid) for pid in pids) and time.monotonic() < deadline:
+            time.sleep(0.05)
+        assert all(gone(pid) for pid in pids), output + _logs(tmp_path / "logs")
+    finally:
+        _stop(graph)
+        for pid in pids:  # what the lifeline did not stop, so no later test meets it
+            with contextlib.suppress(ProcessLookupError):
+                os.killpg(pid, signal.SIGKILL)
+    logs = _logs(tmp_path / "logs")
+    assert logs.count("the supervisor is gone") == 3, logs
+    assert "Traceback" not in logs, logs
+    assert read_recording(recording).has_footer
 
 
 def graph_trial(domain_id: int, folder: Path, target: str, signals) -> str:
