@@ -90,9 +90,9 @@ SHUTDOWN_HANG_S = 5.0
 _SPIN_TURN_S = 0.1
 
 
-def _spin_until_stopped(node: Node, stop: StopSignals) -> None:
-    """Spin ``node`` on an executor of its own, in turns of at most :data:`_SPIN_TURN_S`
-    that end once a signal has come or the context is shut down.
+def _spin_until_stopped(node: Node, executor: SingleThreadedExecutor, stop: StopSignals) -> None:
+    """Spin ``node`` on ``executor`` (its own, see :func:`run_node`), in turns of at most
+    :data:`_SPIN_TURN_S` that end once a signal has come or the context is shut down.
 
     Not ``rclpy.spin``: it takes rclpy's global executor, which a signal's context shutdown
     (from rclpy's signal thread) resets to ``None`` and shuts down; a signal landing while
@@ -110,18 +110,24 @@ def _spin_until_stopped(node: Node, stop: StopSignals) -> None:
     conditions were triggered, so ``not context.ok()`` means the thread is done; signals
     are ignored from then on (a signal before ``rclpy.init`` left rclpy's handler in
     place)."""
-    executor = SingleThreadedExecutor(context=node.context)
     executor.add_node(node)
     try:
         while not stop.count and node.context.ok():
             executor.spin_once(timeout_sec=_SPIN_TURN_S)
     finally:
         faulthandler.dump_traceback_later(SHUTDOWN_HANG_S, exit=True)  # run_node cancels it
-        stop.ignore()
-        if stop.count:
-            _shut_down_within(node.context, _SIGNAL_SHUTDOWN_WAIT_S)
+        _close_executor(executor, stop, node)
+
+
+def _close_executor(executor: SingleThreadedExecutor, stop: StopSignals, node=None) -> None:
+    """Shut ``executor`` down (``node`` removed first), after rclpy's signal thread is done
+    with it if a signal came (see :func:`_spin_until_stopped`); signals are ignored from now."""
+    stop.ignore()
+    if stop.count:
+        _shut_down_within(executor.context, _SIGNAL_SHUTDOWN_WAIT_S)
+    if node is not None:
         executor.remove_node(node)
-        executor.shutdown()
+    executor.shutdown()
 
 
 def run_node(make_node: Callable[[], Node], name: str, args=None) -> int:
@@ -152,22 +158,34 @@ def run_node(make_node: Callable[[], Node], name: str, args=None) -> int:
     stop = StopSignals()
     stop.install()
     rclpy.init(args=args)
+    # The executor before the node: a node says it is up while it is built, and a signal
+    # sent on that line can shut the context down before the spin; an executor made then
+    # fails in its constructor (and its __del__ prints an AttributeError traceback).
+    try:
+        executor = SingleThreadedExecutor()
+    except Exception:
+        if not stop.count:
+            raise
+        stop.ignore()
+        rclpy.try_shutdown()  # a signal came between rclpy.init and here
+        return 0
     try:
         node = make_node()
     except ValueError as error:
         rclpy.logging.get_logger(name).fatal(f"invalid parameters: {error}")
+        _close_executor(executor, stop)
         rclpy.try_shutdown()
         return 2
     except Exception:
         if not stop.count:
             raise
-        stop.ignore()
+        _close_executor(executor, stop)
         rclpy.try_shutdown()  # a signal shut the context down while the node was built
         stop.ignore()
         return 0
     lifeline.watch(rclpy.logging.get_logger(name).warning)
     try:
-        _spin_until_stopped(node, stop)
+        _spin_until_stopped(node, executor, stop)
     except (KeyboardInterrupt, ExternalShutdownException):
         pass
     except RuntimeError:

@@ -102,3 +102,41 @@ def test_a_hanging_teardown_dumps_the_stacks_and_exits_1(ros_env):
     assert child.returncode == 1, stderr
     assert "in destroy_node" in stderr, stderr
     assert took_s >= SHUTDOWN_HANG_S  # the dump waits the whole allowance, then ends it
+
+
+_SIGNAL_AS_BUILT = textwrap.dedent("""
+    import os
+    import signal
+    import sys
+    import time
+    from rclpy.node import Node
+    from helix_ros.node_main import run_node
+
+    def make_node():
+        node = Node("signalled_as_built")
+        # The stop signal right after the node says it is up (a test's or a user's Ctrl-C
+        # on its ready line), and time for rclpy's signal thread to shut the context down
+        # before the spin begins.
+        os.kill(os.getpid(), signal.SIG{name})
+        time.sleep(0.3)
+        return node
+
+    sys.exit(run_node(make_node, "signalled_as_built"))
+""")
+
+
+@pytest.mark.parametrize("name", ["INT", "TERM"])
+def test_a_signal_as_the_node_is_built_is_a_clean_stop(ros_env, name):
+    # The spin's executor was made after the node, on the then shut-down context: its
+    # constructor raised and its __del__ printed an AttributeError traceback (exit 0).
+    result = subprocess.run(
+        [sys.executable, "-c", _SIGNAL_AS_BUILT.replace("{name}", name)],
+        env=ros_env,
+        text=True,
+        capture_output=True,
+        timeout=60,
+    )
+    assert result.returncode == 0, result.stderr
+    assert "Traceback" not in result.stderr and "Exception ignored" not in result.stderr, (
+        result.stderr
+    )
