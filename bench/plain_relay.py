@@ -24,7 +24,7 @@ def main() -> int:
     from helix_msgs.msg import Goal as GoalMsg
     from helix_ros.messages import rates_to_msg
     from helix_ros.node_main import run_node
-    from helix_ros.qos import GOAL_QOS, POSE_QOS, RATES_QOS, STATE_QOS
+    from helix_ros.qos import GOAL_QOS, POSE_SUBSCRIPTION_QOS, RATES_QOS, STATE_QOS
 
     def make_relay() -> Node:
         node = Node("plain_relay", namespace="helix")
@@ -37,7 +37,7 @@ def main() -> int:
             state.header = pose.header
             state_pub.publish(state)
 
-        node.create_subscription(PoseStamped, "pose", answer, POSE_QOS)
+        node.create_subscription(PoseStamped, "pose", answer, POSE_SUBSCRIPTION_QOS)
         node.create_subscription(GoalMsg, "goal", lambda _goal: None, GOAL_QOS)
         return node
 

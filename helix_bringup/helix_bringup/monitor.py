@@ -25,7 +25,7 @@ from helix_msgs.msg import ControllerState
 from helix_msgs.msg import Goal as GoalMsg
 from helix_rerun.rerun_bridge_node import STATUS_QOS, recorder_qos
 from helix_ros.messages import pose_from_msg, stamp_to_s
-from helix_ros.qos import GOAL_QOS, POSE_QOS, STATE_QOS
+from helix_ros.qos import GOAL_QOS, POSE_QOS, POSE_SUBSCRIPTION_QOS, STATE_QOS
 
 _GOAL_REJECTED = "goal rejected"
 
@@ -120,7 +120,9 @@ class MainJobMonitor(Node):
         self.create_subscription(
             ControllerState, "controller_state", self.state_callback, recorder_qos(STATE_QOS)
         )
-        self.create_subscription(PoseStamped, "pose", self.pose_callback, recorder_qos(POSE_QOS))
+        self.create_subscription(
+            PoseStamped, "pose", self.pose_callback, recorder_qos(POSE_SUBSCRIPTION_QOS)
+        )
         self.create_subscription(
             PoseStamped, "pose_truth", self.truth_callback, recorder_qos(POSE_QOS)
         )

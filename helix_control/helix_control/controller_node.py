@@ -90,7 +90,7 @@ from helix_ros.dedicated_subscription import DedicatedSubscription
 from helix_ros.messages import checked_pose, pose_fields_from_bytes, rates_serializer, rates_to_msg
 from helix_ros.node_main import run_node
 from helix_ros.parameters import checked_changes, declare
-from helix_ros.qos import GOAL_POSE_QOS, GOAL_QOS, POSE_QOS, RATES_QOS, STATE_QOS
+from helix_ros.qos import GOAL_POSE_QOS, GOAL_QOS, POSE_SUBSCRIPTION_QOS, RATES_QOS, STATE_QOS
 
 #: The node's own parameters (the mission's are :data:`helix_control.mission.MISSION_PARAMETERS`).
 NODE_PARAMETERS: tuple[ParamSpec, ...] = (
@@ -274,10 +274,12 @@ class ControllerNode(Node):
         # check would refuse good poses).
         self._pose_thread = None
         if self.get_parameter("use_sim_time").value:
-            self.create_subscription(PoseStamped, "pose", self.pose_callback, POSE_QOS, raw=True)
+            self.create_subscription(
+                PoseStamped, "pose", self.pose_callback, POSE_SUBSCRIPTION_QOS, raw=True
+            )
         else:
             self._pose_thread = DedicatedSubscription(
-                self, PoseStamped, "pose", self.pose_callback, POSE_QOS, raw=True
+                self, PoseStamped, "pose", self.pose_callback, POSE_SUBSCRIPTION_QOS, raw=True
             )
         self._goal_sub = self.create_subscription(GoalMsg, "goal", self.goal_callback, GOAL_QOS)
         self._goal_pose_sub = self.create_subscription(

@@ -86,7 +86,7 @@ from helix_rerun.rerun_scene import (
 from helix_rerun.web_viewer import WebViewerServer, listening_addresses
 from helix_ros.messages import pose_from_msg, rates_from_msg
 from helix_ros.node_main import run_node
-from helix_ros.qos import GOAL_QOS, POSE_QOS, RATES_QOS, STATE_QOS
+from helix_ros.qos import GOAL_QOS, POSE_QOS, POSE_SUBSCRIPTION_QOS, RATES_QOS, STATE_QOS
 
 SINK_CHOICES = ("auto",) + SINKS
 TIME_KIND_CHOICES = ("auto",) + TIME_KINDS
@@ -249,7 +249,7 @@ class RerunBridge(Node):
         )
 
         self.pose_subscription = self.create_subscription(
-            PoseStamped, "pose", self.pose_callback, recorder_qos(POSE_QOS)
+            PoseStamped, "pose", self.pose_callback, recorder_qos(POSE_SUBSCRIPTION_QOS)
         )
         self.truth_subscription = self.create_subscription(
             PoseStamped, "pose_truth", self.truth_callback, recorder_qos(POSE_QOS)

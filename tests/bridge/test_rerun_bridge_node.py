@@ -55,8 +55,12 @@ def _make_graph(ros_context, parameters):
     return bridge, publisher, executor
 
 
-def test_bridge_records_published_messages_at_their_stamps(ros_context, tmp_path):
+@pytest.mark.parametrize("localizer_qos", ["reliable", "sensor_data"])
+def test_bridge_records_published_messages_at_their_stamps(ros_context, tmp_path, localizer_qos):
+    """Every message at its stamp; the measured pose also from a camera driver's best-effort
+    ``SensorDataQoS`` publisher (the bridge subscribes ``pose`` best effort, REP 2003)."""
     from builtin_interfaces.msg import Time
+    from rclpy.qos import qos_profile_sensor_data
     from rosgraph_msgs.msg import Clock
     from std_msgs.msg import Float64MultiArray
 
@@ -76,8 +80,9 @@ def test_bridge_records_published_messages_at_their_stamps(ros_context, tmp_path
     )
     try:
         clock_pub = node.create_publisher(Clock, "/clock", CLOCK_QOS)
+        pose_qos = POSE_QOS if localizer_qos == "reliable" else qos_profile_sensor_data
         pose_pub = node.create_publisher(
-            type(_pose_msg(0, [0] * 3, [0, 0, 0, 1])), "pose", POSE_QOS
+            type(_pose_msg(0, [0] * 3, [0, 0, 0, 1])), "pose", pose_qos
         )
         truth_pub = node.create_publisher(
             type(_pose_msg(0, [0] * 3, [0, 0, 0, 1])), "pose_truth", POSE_QOS

@@ -14,6 +14,7 @@ pytestmark = pytest.mark.ros
 rclpy = pytest.importorskip("rclpy")
 from geometry_msgs.msg import PoseStamped  # noqa: E402
 from rclpy.parameter import Parameter  # noqa: E402
+from rclpy.qos import qos_profile_sensor_data  # noqa: E402
 from rosgraph_msgs.msg import Clock  # noqa: E402
 from std_srvs.srv import Trigger  # noqa: E402
 
@@ -63,6 +64,25 @@ def test_rates_turn_the_nose_toward_the_goal(rig, goal_position):
     assert state.heading_error_rad == pytest.approx(before, abs=1e-9)
     plant.step(rates, 0.02)
     assert heading_error_rad(plant.rotation, direction) < before - 1e-4
+
+
+def test_a_best_effort_localizer_is_answered(rig):
+    """A camera driver publishing ``SensorDataQoS`` (best effort) matches the controller's pose
+    subscription (REP 2003; a reliable subscription would match no such publisher): its
+    poses are answered. Best effort drops what it sends before the match, hence the repeats."""
+    camera = rig.probe.create_publisher(PoseStamped, "pose", qos_profile_sensor_data)
+    sent = set()
+
+    def answered() -> bool:
+        msg = rig.pose_msg()
+        sent.add((msg.header.stamp.sec, msg.header.stamp.nanosec))
+        camera.publish(msg)
+        return any(
+            (state.header.stamp.sec, state.header.stamp.nanosec) in sent for state in rig.states
+        )
+
+    assert rig.spin_until(answered, timeout_s=20.0), "no pose of the best-effort publisher answered"
+    assert [state.stage for state in rig.states] == [Stage.IDLE] * len(rig.states)
 
 
 def test_a_late_started_controller_receives_the_latched_goal(ros_context):
