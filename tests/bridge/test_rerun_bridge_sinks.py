@@ -23,6 +23,7 @@ from rrd_contents import read_recording
 
 from helix_rerun.web_viewer import listening_addresses, rerun_executable
 from support.ros import spin_until
+from support.waiting import wait_until
 
 pytestmark = pytest.mark.ros
 
@@ -221,21 +222,24 @@ def _publish_poses(ros_context, bridge):
 
 
 def _wait_for_rows(path, entity, count, receiver=None, timeout_s=30.0):
-    """Read ``path`` until ``entity`` has ``count`` rows (the receiver writes as it goes)."""
-    deadline = time.monotonic() + timeout_s
+    """Read ``path`` until ``entity`` has ``count`` rows (the receiver writes as it goes;
+    polled every 0.2 s, a file another process writes)."""
     lines = receiver.lines if receiver is not None else []
-    while time.monotonic() < deadline:
+
+    def recording():
         if receiver is not None:
             assert receiver.process.poll() is None, lines
-        if path.exists():
-            try:
-                rec = read_recording(path)
-            except Exception:
-                rec = None
-            if rec is not None and len(rec.rows[entity]) >= count:
-                return rec
-        time.sleep(0.2)  # polling a file another process writes; the deadline bounds it
-    raise AssertionError(f"{path} never held {count} rows of {entity}: {lines[-5:]}")
+        if not path.exists():
+            return None
+        try:
+            rec = read_recording(path)
+        except Exception:  # caught mid-write
+            return None
+        return rec if len(rec.rows[entity]) >= count else None
+
+    rec = wait_until(recording, timeout_s, 0.2)
+    assert rec is not None, f"{path} never held {count} rows of {entity}: {lines[-5:]}"
+    return rec
 
 
 def _check_poses(rec, stamps, positions):
@@ -257,10 +261,12 @@ def test_connect_sink_streams_to_a_running_viewer(ros_context, tmp_path):
         [str(RERUN_CLI), "--bind", "127.0.0.1", "--port", str(port), "--save", str(received)]
     )
     try:
-        deadline = time.monotonic() + 30.0
-        while not receiver.saw("Listening for gRPC"):
-            assert time.monotonic() < deadline and receiver.process.poll() is None, receiver.lines
-            time.sleep(0.05)
+        wait_until(
+            lambda: receiver.saw("Listening for gRPC") or receiver.process.poll() is not None,
+            30.0,
+            0.05,
+        )
+        assert receiver.saw("Listening for gRPC"), receiver.lines
         bridge = _bridge_in_process(
             ros_context,
             {

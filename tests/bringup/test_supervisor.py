@@ -14,21 +14,13 @@ import time
 import pytest
 
 from helix_bringup.supervisor import StopTimeouts, Supervisor
+from support.waiting import wait_until
 
 FAST = StopTimeouts(sigint_s=1.0, sigterm_s=1.0, sigkill_s=5.0)
 
 
 def _python(code: str) -> list[str]:
     return [sys.executable, "-c", textwrap.dedent(code)]
-
-
-def _wait_for(predicate, timeout_s: float = 20.0) -> bool:
-    deadline = time.monotonic() + timeout_s
-    while not predicate():
-        if time.monotonic() > deadline:
-            return False
-        time.sleep(0.02)
-    return True
 
 
 READY_THEN_SLEEP = """
@@ -42,7 +34,7 @@ READY_THEN_SLEEP = """
 
 def _start(supervisor: Supervisor, name: str, setup: str = ""):
     child = supervisor.start(name, _python(READY_THEN_SLEEP.format(setup=setup)))
-    assert _wait_for(lambda: "ready" in child.output()), child.output()
+    assert wait_until(lambda: "ready" in child.output(), 20.0), child.output()
     return child
 
 
@@ -94,10 +86,10 @@ def test_nothing_of_a_child_group_is_left(tmp_path):
             """
         ),
     )
-    assert _wait_for(lambda: "grandchild" in parent.output()), parent.output()
+    assert wait_until(lambda: "grandchild" in parent.output(), 20.0), parent.output()
     grandchild = int(parent.output().split()[1])
     supervisor.stop()
-    assert _wait_for(lambda: not _alive(grandchild), 5.0)
+    assert wait_until(lambda: not _alive(grandchild), 5.0)
 
 
 def _alive(pid: int) -> bool:
@@ -214,11 +206,11 @@ def test_a_child_stops_when_its_supervisor_is_killed(tmp_path):
     try:
         child_pid = int(process.stdout.readline())
         log = tmp_path / "watcher.log"
-        assert _wait_for(lambda: "watching" in log.read_text()), log.read_text()
+        assert wait_until(lambda: "watching" in log.read_text(), 20.0), log.read_text()
         assert _alive(child_pid)
         process.kill()  # SIGKILL: the supervisor runs no stop of its own
         process.wait(10)
-        assert _wait_for(lambda: not _alive(child_pid), 10.0), log.read_text()
+        assert wait_until(lambda: not _alive(child_pid), 10.0), log.read_text()
     finally:
         if process.poll() is None:
             process.kill()
@@ -243,7 +235,7 @@ def test_stop_closes_the_lifeline_and_children_do_not_pass_it_on(tmp_path):
             """
         ),
     )
-    assert _wait_for(lambda: child.returncode is not None), child.output()
+    assert wait_until(lambda: child.returncode is not None, 20.0), child.output()
     assert child.output().split() == ["given", "True", "kept", "False"]
     supervisor.stop()
     assert open_fds() == before

@@ -10,7 +10,6 @@ import os
 import re
 import signal
 import subprocess
-import time
 from pathlib import Path
 
 import numpy as np
@@ -36,6 +35,7 @@ from support.probe import Probe, spinning  # noqa: E402
 from support.processes import ROOT, Child, executable, running  # noqa: E402
 from support.ros import spin_until  # noqa: E402
 from support.signals import SIGNAL_PATTERNS, TRIALS, gone, run_trials, send  # noqa: E402
+from support.waiting import wait_until  # noqa: E402
 
 HELIX = str(ROOT / "bin" / "helix")
 GOAL = executable("helix_control", "goal")
@@ -282,10 +282,9 @@ def test_helix_graph_nodes_stop_when_its_supervisor_is_killed(ros_context, ros_e
         output, _ = graph.communicate(timeout=60)
         pids = _graph_pids(output)
         assert len(pids) == 3
-        deadline = time.monotonic() + 30.0
-        while not all(gone(pid) for pid in pids) and time.monotonic() < deadline:
-            time.sleep(0.05)
-        assert all(gone(pid) for pid in pids), output + _logs(tmp_path / "logs")
+        assert wait_until(lambda: all(gone(pid) for pid in pids), 30.0, 0.05), output + _logs(
+            tmp_path / "logs"
+        )
     finally:
         _stop(graph)
         for pid in pids:  # what the lifeline did not stop, so no later test meets it

@@ -12,12 +12,12 @@ from __future__ import annotations
 
 import shutil
 import subprocess
-import time
 
 import pytest
 import yaml
 
 from support.processes import Child, executable, running
+from support.waiting import wait_until
 
 pytestmark = [
     pytest.mark.native,
@@ -47,16 +47,6 @@ def native_env(ros_env):
     """``ros_env``, and the ros2 daemon of its domain stopped afterwards."""
     yield ros_env
     subprocess.run(["ros2", "daemon", "stop"], env=ros_env, capture_output=True, timeout=30)
-
-
-def _until(predicate, timeout_s: float, step_s: float = 0.5):
-    """Call ``predicate()`` until it returns something truthy or the deadline passes."""
-    deadline = time.monotonic() + timeout_s
-    while True:
-        result = predicate()
-        if result or time.monotonic() > deadline:
-            return result
-        time.sleep(step_s)
 
 
 def _logs(children) -> str:
@@ -146,7 +136,7 @@ def test_goal_by_topic_pub_then_rates_by_topic_echo(native_env):
             samples.append(rates)
             return rates if rates and len(rates) == 3 and all(v != 0.0 for v in rates) else None
 
-        rates = _until(moving, 40.0)
+        rates = wait_until(moving, 40.0, step_s=0.5)
         assert rates, f"no non-zero rates; echoed {samples}\n{_logs(children)}"
         assert all(child.poll() is None for child in children), _logs(children)
 
@@ -160,7 +150,7 @@ def test_launch_file_starts_the_graph(native_env):
             names = set(result.stdout.split())
             return names if {"/helix/simulator", "/helix/controller"} <= names else None
 
-        names = _until(lambda: launch.poll() is not None or listed(), 60.0)
+        names = wait_until(lambda: launch.poll() is not None or listed(), 60.0, step_s=0.5)
         assert launch.poll() is None, launch.output()
         assert isinstance(names, set), launch.output()
         assert "/helix/rerun_bridge" not in names  # bridge:=false is the default
@@ -199,12 +189,13 @@ def test_launch_file_arguments_come_from_the_graph_spec(native_env, tmp_path):
         cwd=tmp_path,
     )
     try:
-        names = _until(
+        names = wait_until(
             lambda: (
                 launch.poll() is not None
                 or "/helix/rerun_bridge" in ros2("node", "list", env=native_env).stdout
             ),
             60.0,
+            step_s=0.5,
         )
         assert names is True and launch.poll() is None, launch.output()
     finally:

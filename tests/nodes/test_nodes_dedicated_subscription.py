@@ -21,18 +21,9 @@ from helix_ros.messages import pose_to_msg, rates_from_msg, s_to_stamp  # noqa: 
 from helix_ros.qos import POSE_QOS, RATES_QOS  # noqa: E402
 from support.probe import Probe, spinning  # noqa: E402
 from support.ros import spin_until  # noqa: E402
+from support.waiting import wait_until  # noqa: E402
 
 QOS = 10
-
-
-def _wait(predicate, timeout_s: float) -> bool:
-    """Poll ``predicate`` (the thread under test does the work; nothing to spin here)."""
-    deadline = time.monotonic() + timeout_s
-    while not predicate():
-        if time.monotonic() > deadline:
-            return False
-        time.sleep(0.005)
-    return True
 
 
 class Recorder:
@@ -95,7 +86,7 @@ def test_stop_and_shutdown_end_the_thread(ros_context):
     assert not stopped._thread.is_alive()
     assert on_shutdown._thread.is_alive()
     rclpy.try_shutdown(context=ros_context)
-    assert _wait(lambda: not on_shutdown._thread.is_alive(), 5.0)
+    assert wait_until(lambda: not on_shutdown._thread.is_alive(), 5.0, step_s=0.005)
 
 
 def _pose(t_s: float):

@@ -3,10 +3,9 @@ waiting for a node process's output."""
 
 from __future__ import annotations
 
-import time
-
 from support.nodes_doc import CONTROLLER_YAML, SIM_YAML
 from support.processes import executable
+from support.waiting import wait_until
 
 _PARAMS_FILES = {"simulator": SIM_YAML, "controller": CONTROLLER_YAML}
 
@@ -21,11 +20,5 @@ def node_command(package: str, name: str, *parameters: str) -> list[str]:
 
 def wait_for_output(child, text: str, timeout_s: float) -> bool:
     """Poll ``child``'s output until ``text`` appears, it exits, or the deadline passes."""
-    deadline = time.monotonic() + timeout_s
-    while time.monotonic() < deadline:
-        if text in child.output():
-            return True
-        if child.poll() is not None:
-            return text in child.output()
-        time.sleep(0.05)
-    return False
+    wait_until(lambda: text in child.output() or child.poll() is not None, timeout_s, 0.05)
+    return text in child.output()

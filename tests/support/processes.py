@@ -10,10 +10,10 @@ from __future__ import annotations
 
 import contextlib
 import tempfile
-import time
 from pathlib import Path
 
 from helix_bringup.supervisor import Supervisor
+from support.waiting import wait_until
 
 ROOT = Path(__file__).resolve().parents[2]
 
@@ -42,9 +42,7 @@ class Child:
         return self.process.poll()
 
     def wait(self, timeout_s: float) -> int | None:
-        deadline = time.monotonic() + timeout_s
-        while self.process.poll() is None and time.monotonic() < deadline:
-            time.sleep(0.02)
+        wait_until(lambda: self.process.poll() is not None, timeout_s)
         return self.process.poll()
 
     def stop(self) -> int:

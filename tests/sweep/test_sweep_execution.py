@@ -10,7 +10,6 @@ import logging
 import os
 import signal
 import subprocess
-import time
 
 import pyarrow.parquet as pq
 import pytest
@@ -21,6 +20,7 @@ from helix_experiments.sweep_plot import heat_map
 from helix_experiments.sweep_run import MAX_RUNS_PER_TASK, batch_size, execute, run_one
 from helix_experiments.sweep_spec import expand, spec_from_mapping
 from helix_experiments.sweep_store import ResultStore
+from support.waiting import wait_until
 
 #: Columns that differ between two executions of the same run.
 RUN_CONTEXT = ("wall_time_s", "cpu_time_s", "host", "finished_utc")
@@ -171,10 +171,12 @@ def stop_midway_then_resume(out, args, send, total):
         start_new_session=True,
     )
     try:
-        deadline = time.monotonic() + 120
-        while not list((out / "runs").glob("part-*.parquet")) and child.poll() is None:
-            assert time.monotonic() < deadline, "no rows written"
-            time.sleep(0.05)
+        wait_until(
+            lambda: list((out / "runs").glob("part-*.parquet")) or child.poll() is not None,
+            120.0,
+            0.05,
+        )
+        assert list((out / "runs").glob("part-*.parquet")), ("no rows written", child.poll())
         send(child.pid)
         output, _ = child.communicate(timeout=60)
     finally:
