@@ -102,10 +102,11 @@ def _alive(pid: int) -> bool:
         return stat.read().split(")")[-1].split()[0] != "Z"
 
 
-#: Counts the SIGINTs it gets; 0.5 s after the first it exits with 10 + that count.
+#: Counts the SIGINTs it gets (from when it prints "counting"); 0.5 s after the first it exits
+#: with 10 + that count.
 COUNTING_SLEEPER = (
     "import signal, sys, time; got = []; "
-    "signal.signal(signal.SIGINT, lambda *_: got.append(1)); "
+    "signal.signal(signal.SIGINT, lambda *_: got.append(1)); print('counting', flush=True); "
     "[time.sleep(0.05) for _ in iter(lambda: bool(got), True)]; "
     "time.sleep(0.5); sys.exit(10 + len(got))"
 )
@@ -124,6 +125,8 @@ LATCH_SCRIPT = """
         print("codes", supervisor.stop(), flush=True)
         sys.exit(0)
     latch = SignalLatch().install()
+    while "counting" not in child.output():  # a loaded machine starts the sleeper late
+        time.sleep(0.02)
     print("ready", flush=True)
     while latch.signum is None:
         time.sleep(0.05)
