@@ -115,6 +115,7 @@ LATCH_SCRIPT = """
     import sys, tempfile, time
     from pathlib import Path
     from helix_bringup.supervisor import SignalLatch, Supervisor
+    from support.waiting import wait_until
     if sys.argv[1] == "ignore":
         import signal
         signal.signal(signal.SIGINT, signal.SIG_IGN)  # as in a non-interactive shell's `&`
@@ -125,8 +126,7 @@ LATCH_SCRIPT = """
         print("codes", supervisor.stop(), flush=True)
         sys.exit(0)
     latch = SignalLatch().install()
-    while "counting" not in child.output():  # a loaded machine starts the sleeper late
-        time.sleep(0.02)
+    assert wait_until(lambda: "counting" in child.output(), 20.0)  # late on a loaded machine
     print("ready", flush=True)
     while latch.signum is None:
         time.sleep(0.05)
