@@ -56,8 +56,9 @@ from typing import NamedTuple
 
 import numpy as np
 
+from helix_core.parameters import ParamSpec, check_fields
 from helix_core.rotations import quat_from_rotvec, quat_multiply, quat_normalize
-from helix_sim.params import SensorParams
+from helix_sim.params import SENSOR_PARAMETERS, SensorParams
 
 _TIME_EPS_S = 1e-9
 #: Frames' worth of random numbers drawn at a time.
@@ -65,79 +66,40 @@ _DRAW_BLOCK_FRAMES = 256
 
 
 @dataclass(frozen=True)
-class CameraParams:
-    """The ``camera_standin`` node's parameter names for :class:`SensorParams`, with a seed.
+class CameraParams(SensorParams):
+    """The ``camera_standin`` node's parameters: the sensor of :class:`SensorParams`, under
+    the same names, with a camera's defaults (30 Hz, 2 um / 2 mrad, 35 +- 15 ms, i.e. 20-50 ms,
+    5 % of the frames lost), and the seed of its randomness."""
 
-    ``latency_min_s`` / ``latency_max_s`` are the bounds of the uniform latency, i.e.
-    ``latency_s -+ latency_jitter_s``; ``rate_hz`` is ``pose_rate_hz`` and
-    ``drop_probability`` is ``frame_drop_probability``. Validated by building
-    :attr:`sensor`.
-    """
-
-    rate_hz: float = 30.0
+    pose_rate_hz: float = 30.0
+    latency_s: float = 0.035
+    latency_jitter_s: float = 0.015
+    frame_drop_probability: float = 0.05
     position_noise_m: float = 2.0e-6
     angle_noise_rad: float = 0.002
-    latency_min_s: float = 0.020
-    latency_max_s: float = 0.050
-    drop_probability: float = 0.05
-    outage_start_s: float = 0.0
-    outage_duration_s: float = 0.0
     seed: int = 0
 
     def __post_init__(self) -> None:
-        for name in ("latency_min_s", "latency_max_s", "rate_hz", "drop_probability"):
-            value = getattr(self, name)
-            if isinstance(value, bool) or not isinstance(value, (int, float)):
-                raise ValueError(f"{name} must be a number, got {value!r}")
-            if not math.isfinite(value):
-                raise ValueError(f"{name} must be finite, got {value!r}")
-        if self.latency_min_s < 0.0:
-            raise ValueError(f"latency_min_s must be >= 0, got {self.latency_min_s!r}")
-        if self.latency_min_s > self.latency_max_s:
-            raise ValueError(
-                f"latency_min_s ({self.latency_min_s:g}) must not exceed "
-                f"latency_max_s ({self.latency_max_s:g})"
-            )
-        if isinstance(self.seed, bool) or not isinstance(self.seed, int) or self.seed < 0:
-            raise ValueError(f"seed must be a non-negative integer, got {self.seed!r}")
-        object.__setattr__(self, "_sensor", self._build_sensor())
-
-    def _build_sensor(self) -> SensorParams:
-        try:
-            return SensorParams(
-                pose_rate_hz=self.rate_hz,
-                latency_s=0.5 * (self.latency_min_s + self.latency_max_s),
-                latency_jitter_s=0.5 * (self.latency_max_s - self.latency_min_s),
-                frame_drop_probability=self.drop_probability,
-                position_noise_m=self.position_noise_m,
-                angle_noise_rad=self.angle_noise_rad,
-                outage_start_s=self.outage_start_s,
-                outage_duration_s=self.outage_duration_s,
-            )
-        except ValueError as error:
-            text = str(error)
-            renamed = (("pose_rate_hz", "rate_hz"), ("frame_drop_probability", "drop_probability"))
-            for new, old in renamed:
-                text = text.replace(new, old)
-            raise ValueError(text) from None
-
-    @property
-    def sensor(self) -> SensorParams:
-        """The same sensor in the flat namespace's terms."""
-        return self._sensor  # type: ignore[attr-defined]
-
-    @property
-    def period_s(self) -> float:
-        """Time between frames [s]."""
-        return self.sensor.period_s
-
-    def in_outage(self, t_s: float) -> bool:
-        """True if a frame stamped ``t_s`` falls in the outage."""
-        return self.sensor.in_outage(t_s)
+        super().__post_init__()
+        check_fields(self, (SEED_PARAMETER,))
 
     def replace(self, **changes) -> CameraParams:
         """A validated copy with ``changes``."""
         return dataclasses.replace(self, **changes)
+
+
+#: The seed of a camera's randomness (read-only on the node: a restart takes a new one).
+SEED_PARAMETER = ParamSpec(
+    "seed", "int", 0, "seed of all randomness", low=0, high=2**31 - 1, read_only=True
+)
+
+#: The ``camera_standin`` node's parameters: the flat namespace's sensor specs (the
+#: simulator's, ``experiment``'s and ``open_loop``'s names and ranges) with the camera's
+#: defaults, and the seed.
+CAMERA_PARAMETERS: tuple[ParamSpec, ...] = tuple(
+    dataclasses.replace(spec, default=getattr(CameraParams(), spec.name))
+    for spec in SENSOR_PARAMETERS
+) + (SEED_PARAMETER,)
 
 
 class Frame(NamedTuple):
@@ -178,9 +140,7 @@ class CameraCounts:
 
 
 def _sensor_params(params) -> SensorParams:
-    if isinstance(params, CameraParams):
-        return params.sensor
-    if isinstance(params, SensorParams):
+    if isinstance(params, SensorParams):  # a CameraParams is one too
         return params
     raise ValueError("params must be a SensorParams or a CameraParams")
 
@@ -197,8 +157,7 @@ class CameraModel:
     """
 
     def __init__(self, params: SensorParams | CameraParams = CameraParams(), seed=0) -> None:
-        self._sensor = _sensor_params(params)
-        self._params = params
+        self._params = _sensor_params(params)
         if isinstance(params, CameraParams):
             seed = params.seed
         sequence = (
@@ -220,11 +179,6 @@ class CameraModel:
         """The parameters as given."""
         return self._params
 
-    @property
-    def sensor(self) -> SensorParams:
-        """The parameters in the flat namespace's terms."""
-        return self._sensor
-
     def set_params(self, params: SensorParams | CameraParams) -> None:
         """Use ``params`` from the next frame on. The frame grid and the random streams are
         kept (the seed of a running sensor does not change), and so are the frames in flight,
@@ -239,7 +193,7 @@ class CameraModel:
         """
         sensor = _sensor_params(params)
         newest = self._last_released_stamp_s
-        before = self._sensor
+        before = self._params
         window = (sensor.outage_start_s, sensor.outage_duration_s)
         if (
             sensor.outage_duration_s > 0.0
@@ -255,11 +209,10 @@ class CameraModel:
         kept = deque(frame for frame in self._in_flight if not sensor.in_outage(frame.stamp_s))
         self.counts.outage += len(self._in_flight) - len(kept)
         self._in_flight = kept
-        if self._grid_start_s is not None and sensor.pose_rate_hz != self._sensor.pose_rate_hz:
+        if self._grid_start_s is not None and sensor.pose_rate_hz != before.pose_rate_hz:
             # The next capture stays where it is; the new period applies from there.
             self._grid_start_s, self._grid_index = self.next_capture_s, 0
-        self._sensor = sensor
-        self._params = params
+        self._params = sensor
 
     @property
     def in_flight(self) -> int:
@@ -276,7 +229,7 @@ class CameraModel:
         """Grid time of the next capture [s] (None before the first offer)."""
         if self._grid_start_s is None:
             return None
-        return self._grid_start_s + self._grid_index * self._sensor.period_s
+        return self._grid_start_s + self._grid_index * self._params.period_s
 
     def offer(self, stamp_s: float, position_m, orientation_xyzw) -> Frame | None:
         """Offer the true pose at ``stamp_s``; a frame is taken of it if one is due.
@@ -308,7 +261,7 @@ class CameraModel:
         due = self.next_capture_s
         if due is not None and stamp_s < due - _TIME_EPS_S:
             return None
-        if due is None or stamp_s >= due + self._sensor.period_s:
+        if due is None or stamp_s >= due + self._params.period_s:
             self._grid_start_s, self._grid_index = stamp_s, 1  # first frame, or after a gap
         else:
             self._grid_index += 1
@@ -328,7 +281,7 @@ class CameraModel:
         return self._draws.pop()
 
     def _take(self, stamp_s: float, position: tuple, orientation: tuple) -> Frame | None:
-        sensor = self._sensor
+        sensor = self._params
         self.counts.taken += 1
         noise, latency_u, drop_u = self._draw()
         low = sensor.latency_s - sensor.latency_jitter_s

@@ -11,16 +11,18 @@ Topics (relative; the node runs in ``/helix`` unless remapped with ``-r __ns:=/o
   publishes ``pose_truth`` when its own sensor model is on; with it off its ``pose`` is the
   truth, so run ``-r pose_truth:=pose``.
 - publishes ``camera/pose`` (geometry_msgs/PoseStamped, the input's frame_id) at
-  ``rate_hz``, with noise, each frame ``latency_min_s``..``latency_max_s`` after the time its
-  pose was true and stamped with that time, frames lost with ``drop_probability`` and all of
-  them during an outage. Point the controller at it with ``-r pose:=camera/pose``.
+  ``pose_rate_hz``, with noise, each frame ``latency_s`` +- ``latency_jitter_s`` after the
+  time its pose was true and stamped with that time, frames lost with
+  ``frame_drop_probability`` and all of them during an outage. Point the controller at it
+  with ``-r pose:=camera/pose``.
 
-Parameters: those of :class:`helix_sim.camera_model.CameraParams` (same names). All can be
-changed at run time (validated first; an invalid change is refused with the reason), e.g.
-an outage from now on for 2 s: ``outage_start_s`` = the node clock's now, ``outage_duration_s``
-= 2.0. A new outage loses the frames of its window still in flight; one that would start at
-or before the stamp of a frame already published is refused (that frame is out: pick a later
-start). ``seed`` is read-only (start-up only).
+Parameters: :data:`helix_sim.camera_model.CAMERA_PARAMETERS`, the sensor parameters of the
+simulator, ``experiment`` and ``open_loop`` (same names and ranges) with a camera's defaults,
+and ``seed``. All can be changed at run time (validated first; an invalid change is refused
+with the reason), e.g. an outage from now on for 2 s: ``outage_start_s`` = the node clock's
+now, ``outage_duration_s`` = 2.0. A new outage loses the frames of its window still in
+flight; one that would start at or before the stamp of a frame already published is refused
+(that frame is out: pick a later start). ``seed`` is read-only (start-up only).
 
 Times are the node clock's: run it with ``use_sim_time:=true`` next to the simulator, so the
 latency is in simulated time like everything else.
@@ -35,93 +37,12 @@ from geometry_msgs.msg import PoseStamped
 from rcl_interfaces.msg import SetParametersResult
 from rclpy.node import Node
 
-from helix_core.parameters import ParamSpec, by_name, field_spec
+from helix_core.parameters import by_name
 from helix_ros.messages import pose_from_msg, pose_to_msg, s_to_stamp, stamp_to_s
 from helix_ros.node_main import run_node
 from helix_ros.parameters import checked_changes, declare
 from helix_ros.qos import POSE_QOS
-from helix_sim.camera_model import CameraModel, CameraParams
-
-_DEFAULTS = CameraParams()
-
-#: The node's parameters: the fields of :class:`CameraParams`.
-CAMERA_PARAMETERS: tuple[ParamSpec, ...] = (
-    field_spec(
-        CameraParams,
-        "rate_hz",
-        "float",
-        "frame rate",
-        "Hz",
-        low=0.0,
-        high=10000.0,
-        low_exclusive=True,
-    ),
-    field_spec(
-        CameraParams,
-        "position_noise_m",
-        "float",
-        "position noise standard deviation per world axis",
-        "m",
-        low=0.0,
-        high=1e-3,
-    ),
-    field_spec(
-        CameraParams,
-        "angle_noise_rad",
-        "float",
-        "orientation noise standard deviation per body axis (rotation vector)",
-        "rad",
-        low=0.0,
-        high=0.5,
-    ),
-    field_spec(
-        CameraParams,
-        "latency_min_s",
-        "float",
-        "shortest delay from the time a pose was true to its publication",
-        "s",
-        low=0.0,
-        high=1.0,
-    ),
-    field_spec(
-        CameraParams,
-        "latency_max_s",
-        "float",
-        "longest delay (uniform in between; frames stay in order)",
-        "s",
-        low=0.0,
-        high=1.0,
-    ),
-    field_spec(
-        CameraParams,
-        "drop_probability",
-        "float",
-        "probability that a frame is lost, in [0, 1)",
-        low=0.0,
-        high=0.99,
-    ),
-    field_spec(
-        CameraParams,
-        "outage_start_s",
-        "float",
-        "start of a camera outage, node clock (wall-clock epoch seconds fit)",
-        "s",
-        low=-1e10,
-        high=1e10,
-    ),
-    field_spec(
-        CameraParams,
-        "outage_duration_s",
-        "float",
-        "length of the outage (0 = none)",
-        "s",
-        low=0.0,
-        high=1e9,
-    ),
-    field_spec(
-        CameraParams, "seed", "int", "seed of all randomness", low=0, high=2**31 - 1, read_only=True
-    ),
-)
+from helix_sim.camera_model import CAMERA_PARAMETERS, CameraModel, CameraParams
 
 _MIN_WAIT_S = 1e-4
 _LOG_PERIOD_S = 1.0
@@ -148,9 +69,10 @@ class CameraStandinNode(Node):
         self._release_timer.cancel()
         self.add_on_set_parameters_callback(self.parameters_callback)
         self.get_logger().info(
-            f"camera at {params.rate_hz:g} Hz, latency {params.latency_min_s * 1e3:g}-"
-            f"{params.latency_max_s * 1e3:g} ms, noise {params.position_noise_m:g} m / "
-            f"{params.angle_noise_rad:g} rad, drop probability {params.drop_probability:g}"
+            f"camera at {params.pose_rate_hz:g} Hz, latency {params.latency_s * 1e3:g} +- "
+            f"{params.latency_jitter_s * 1e3:g} ms, noise {params.position_noise_m:g} m / "
+            f"{params.angle_noise_rad:g} rad, frame drop probability "
+            f"{params.frame_drop_probability:g}"
         )
 
     @property

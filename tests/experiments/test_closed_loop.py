@@ -11,7 +11,7 @@ from helix_control.mission import Goal
 from helix_experiments.closed_loop import MissionController, run_closed_loop
 from helix_experiments.experiments import resolve, run_setup
 from helix_sim.camera_model import CameraModel, CameraParams
-from helix_sim.params import config_from_overrides
+from helix_sim.params import SensorParams, config_from_overrides
 from helix_sim.plant import Plant
 
 CAMERA = {
@@ -49,13 +49,15 @@ def test_one_seed_one_run_another_seed_another():
     assert a["final_position_error_m"] != c["final_position_error_m"]
 
 
-def test_a_pluggable_sensor_the_camera_stand_in_s_parameters():
-    """The camera stand-in's parameter names give the same model as the flat namespace."""
+def test_a_pluggable_sensor_the_camera_stand_in_s_model():
+    """The camera stand-in's parameters are a SensorParams and a seed: the same values and
+    seed fly the same mission."""
     setup = resolve("fig6")
     camera = CameraParams(seed=2)
+    sensor_values = {name: getattr(camera, name) for name in SensorParams.__dataclass_fields__}
     goal = Goal(np.array(setup.case.goal_position_m), np.array(setup.case.target_approach))
     traces = []
-    for sensor in (CameraModel(camera), CameraModel(camera.sensor, seed=2)):
+    for sensor in (CameraModel(camera), CameraModel(SensorParams(**sensor_values), seed=2)):
         plant = Plant(config_from_overrides({}))
         traces.append(run_closed_loop(plant, MissionController(setup.params, goal), 30.0, sensor))
     assert_array_equal(traces[0].arrays()["position_m"], traces[1].arrays()["position_m"])

@@ -32,9 +32,9 @@ def test_without_the_estimator_a_50_ms_camera_does_not_settle():
     camera = CameraParams(
         position_noise_m=0.0,
         angle_noise_rad=0.0,
-        latency_min_s=0.05,
-        latency_max_s=0.05,
-        drop_probability=0.0,
+        latency_s=0.05,
+        latency_jitter_s=0.0,
+        frame_drop_probability=0.0,
     )
     outcome = run_mission(camera, {"estimator": "none"}, time_limit_s=25.0)
     assert not outcome.held

@@ -42,12 +42,12 @@ REAL_TIME_FACTOR = 0.5
 # latency seen is 20-60 ms.
 TICK_RATE_HZ = 250.0
 CAMERA = {
-    "rate_hz": 30.0,
+    "pose_rate_hz": 30.0,
     "position_noise_m": 2e-6,
     "angle_noise_rad": 0.002,
-    "latency_min_s": 0.020,
-    "latency_max_s": 0.050,
-    "drop_probability": 0.05,
+    "latency_s": 0.035,
+    "latency_jitter_s": 0.015,
+    "frame_drop_probability": 0.05,
     "seed": 1,
 }
 # Twice the controller's default (0.25 s): on the 2-core CI machine a process of the graph

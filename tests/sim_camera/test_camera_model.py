@@ -33,7 +33,7 @@ def run(
 
 
 def test_frame_rate_latency_bounds_and_order():
-    params = CameraParams(drop_probability=0.0, seed=3)
+    params = CameraParams(frame_drop_probability=0.0, seed=3)
     model, taken, released = run(params, 20.0)
     stamps = np.array([f.stamp_s for _, f in released])
     latencies = np.array([f.latency_s for _, f in released])
@@ -57,7 +57,7 @@ def test_frame_rate_latency_bounds_and_order():
 
 def test_fifo_when_latency_spread_exceeds_the_frame_period():
     # 200 Hz with 20-50 ms: later frames would overtake earlier ones; the pipeline keeps order.
-    params = CameraParams(rate_hz=200.0, drop_probability=0.0, seed=1)
+    params = CameraParams(pose_rate_hz=200.0, frame_drop_probability=0.0, seed=1)
     _, _, released = run(params, 2.0)
     assert np.all(np.diff([f.stamp_s for _, f in released]) > 0)
     assert np.all(np.diff([f.release_s for _, f in released]) >= 0)
@@ -66,7 +66,7 @@ def test_fifo_when_latency_spread_exceeds_the_frame_period():
 
 @pytest.mark.parametrize("probability", [0.0, 0.05, 0.3])
 def test_drop_rate(probability):
-    params = CameraParams(drop_probability=probability, seed=7)
+    params = CameraParams(frame_drop_probability=probability, seed=7)
     model, taken, released = run(params, 60.0)
     counts = model.counts
     assert counts.taken == len(taken) + counts.dropped
@@ -78,7 +78,7 @@ def test_drop_rate(probability):
 
 
 def test_outage_loses_every_frame_in_its_window_and_only_those():
-    params = CameraParams(drop_probability=0.0, outage_start_s=2.0, outage_duration_s=1.5)
+    params = CameraParams(frame_drop_probability=0.0, outage_start_s=2.0, outage_duration_s=1.5)
     model, _, released = run(params, 5.0)
     stamps = np.array([f.stamp_s for _, f in released])
     assert not np.any((stamps >= 2.0) & (stamps < 3.5))
@@ -88,7 +88,7 @@ def test_outage_loses_every_frame_in_its_window_and_only_those():
 
 def test_outage_set_while_running_and_unbounded():
     """An outage of the largest duration the range allows (1e9 s) lasts for good."""
-    model = CameraModel(CameraParams(drop_probability=0.0))
+    model = CameraModel(CameraParams(frame_drop_probability=0.0))
     delivered = []
     for k in range(1500):
         t = k * TRUTH_DT_S
@@ -103,7 +103,9 @@ def test_outage_set_while_running_and_unbounded():
 def test_an_outage_set_late_loses_its_frames_in_flight_and_none_can_start_before_a_delivery():
     """The frames of a newly set window that are still in flight are lost with it; a window
     that would begin at or before a frame already delivered is refused (that frame is out)."""
-    model = CameraModel(CameraParams(drop_probability=0.0, latency_min_s=0.04, latency_max_s=0.05))
+    model = CameraModel(
+        CameraParams(frame_drop_probability=0.0, latency_s=0.045, latency_jitter_s=0.005)
+    )
     delivered = []
     for k in range(500):
         t = k * TRUTH_DT_S
@@ -144,7 +146,7 @@ def test_an_outage_set_late_loses_its_frames_in_flight_and_none_can_start_before
 
 def test_noise_statistics():
     params = CameraParams(
-        position_noise_m=2e-6, angle_noise_rad=0.002, drop_probability=0.0, seed=11
+        position_noise_m=2e-6, angle_noise_rad=0.002, frame_drop_probability=0.0, seed=11
     )
     true_position = np.array([1e-3, -2e-3, 3e-3])
     true_q = np.array([0.2, -0.1, 0.3, 0.9]) / np.linalg.norm([0.2, -0.1, 0.3, 0.9])
@@ -172,7 +174,7 @@ def test_noise_statistics():
 
 
 def test_noise_free_camera_reports_the_truth():
-    params = CameraParams(position_noise_m=0.0, angle_noise_rad=0.0, drop_probability=0.0)
+    params = CameraParams(position_noise_m=0.0, angle_noise_rad=0.0, frame_drop_probability=0.0)
     q = np.array([0.0, 0.0, math.sin(0.3), math.cos(0.3)])
     _, _, released = run(params, 1.0, (1.0, 2.0, 3.0), q)
     for _, frame in released:
@@ -181,10 +183,10 @@ def test_noise_free_camera_reports_the_truth():
 
 
 def test_same_seed_same_frames_and_drops_do_not_change_surviving_noise():
-    a = run(CameraParams(seed=5, drop_probability=0.0), 3.0)[2]
-    b = run(CameraParams(seed=5, drop_probability=0.0), 3.0)[2]
-    c = run(CameraParams(seed=5, drop_probability=0.3), 3.0)[2]
-    d = run(CameraParams(seed=6, drop_probability=0.0), 3.0)[2]
+    a = run(CameraParams(seed=5, frame_drop_probability=0.0), 3.0)[2]
+    b = run(CameraParams(seed=5, frame_drop_probability=0.0), 3.0)[2]
+    c = run(CameraParams(seed=5, frame_drop_probability=0.3), 3.0)[2]
+    d = run(CameraParams(seed=6, frame_drop_probability=0.0), 3.0)[2]
     assert [f.stamp_s for _, f in a] == [f.stamp_s for _, f in b]
     assert all(np.array_equal(fa.position_m, fb.position_m) for (_, fa), (_, fb) in zip(a, b))
     by_stamp = {f.stamp_s: f for _, f in a}
@@ -196,7 +198,9 @@ def test_same_seed_same_frames_and_drops_do_not_change_surviving_noise():
 
 
 def test_stale_and_repeated_inputs_are_ignored_and_gaps_restart_the_schedule():
-    model = CameraModel(CameraParams(drop_probability=0.0, latency_min_s=0.0, latency_max_s=0.0))
+    model = CameraModel(
+        CameraParams(frame_drop_probability=0.0, latency_s=0.0, latency_jitter_s=0.0)
+    )
     assert model.offer(1.0, (0, 0, 0), IDENTITY) is not None
     assert model.offer(1.0, (0, 0, 0), IDENTITY) is None  # repeated stamp
     assert model.offer(0.5, (0, 0, 0), IDENTITY) is None  # older stamp
@@ -211,19 +215,19 @@ def test_stale_and_repeated_inputs_are_ignored_and_gaps_restart_the_schedule():
 @pytest.mark.parametrize(
     "changes, match",
     [
-        ({"rate_hz": 0.0}, "rate_hz"),
-        ({"rate_hz": math.inf}, "rate_hz"),
+        ({"pose_rate_hz": 0.0}, "pose_rate_hz"),
+        ({"pose_rate_hz": math.inf}, "pose_rate_hz"),
         ({"position_noise_m": -1e-6}, "position_noise_m"),
         ({"angle_noise_rad": math.nan}, "angle_noise_rad"),
-        ({"latency_min_s": 0.06}, "latency_min_s"),
-        ({"latency_max_s": -0.01}, "latency_max_s"),
-        ({"drop_probability": 1.0}, "drop_probability"),
-        ({"drop_probability": -0.1}, "drop_probability"),
+        ({"latency_jitter_s": 0.04}, "latency_jitter_s"),
+        ({"latency_s": -0.01}, "latency_s"),
+        ({"frame_drop_probability": 1.0}, "frame_drop_probability"),
+        ({"frame_drop_probability": -0.1}, "frame_drop_probability"),
         ({"outage_start_s": math.inf}, "outage_start_s"),
         ({"outage_duration_s": -1.0}, "outage_duration_s"),
         ({"seed": -1}, "seed"),
         ({"seed": 1.5}, "seed"),
-        ({"rate_hz": True}, "rate_hz"),
+        ({"pose_rate_hz": True}, "pose_rate_hz"),
     ],
 )
 def test_params_are_validated(changes, match):
@@ -242,8 +246,8 @@ def test_bad_input_poses_raise():
 
 
 def test_the_flat_namespace_sensor_is_the_same_model():
-    """SensorParams (the simulator's and experiment's names) and CameraParams (the stand-in's)
-    describe one model: same frames for the same seed."""
+    """A CameraParams (the stand-in's parameters) is a SensorParams (the simulator's and
+    experiment's) with a seed: the same values and seed give the same frames."""
     camera = CameraParams(seed=4)
     sensor = SensorParams(
         pose_rate_hz=30.0,

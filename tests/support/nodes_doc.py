@@ -1,12 +1,13 @@
-"""Generated parts of docs/nodes.md and README.md and the shipped parameter YAML files, from
-the spec tuples.
+"""Generated parts of docs/nodes.md, docs/plant.md, docs/localizer.md and README.md and the
+shipped parameter YAML files, from the spec tuples.
 
     python tests/support/nodes_doc.py            # rewrite the generated blocks and YAML files
     python tests/support/nodes_doc.py --check    # exit 1 if any is out of date
 
 The tables and files are rendered by :mod:`helix_core.parameters` from
 ``helix_sim.params.PARAMETERS``,
-``helix_control.mission.MISSION_PARAMETERS`` and the nodes' ``NODE_PARAMETERS``, so nothing
+``helix_control.mission.MISSION_PARAMETERS``, ``helix_sim.camera_model.CAMERA_PARAMETERS``
+and the nodes' ``NODE_PARAMETERS``, so nothing
 is listed twice; ``tests/nodes/test_nodes_docs.py`` checks the files match.
 """
 
@@ -24,6 +25,7 @@ from helix_core.parameters import markdown_table, parameters_yaml  # noqa: E402
 DOC = ROOT / "docs" / "nodes.md"
 README = ROOT / "README.md"
 PLANT_DOC = ROOT / "docs" / "plant.md"
+LOCALIZER_DOC = ROOT / "docs" / "localizer.md"
 SIM_YAML = ROOT / "helix_sim" / "config" / "simulator.yaml"
 CONTROLLER_YAML = ROOT / "helix_control" / "config" / "controller.yaml"
 
@@ -48,11 +50,18 @@ def controller_specs():
     return NODE_PARAMETERS + MISSION_PARAMETERS
 
 
+def camera_specs():
+    from helix_sim.camera_model import CAMERA_PARAMETERS
+
+    return CAMERA_PARAMETERS
+
+
 def _blocks() -> dict[str, str]:
     return {
         "simulator-parameters": markdown_table(simulator_specs()),
         "controller-parameters": markdown_table(controller_specs()),
         "plant-parameters": markdown_table(plant_specs()),
+        "camera-standin-parameters": markdown_table(camera_specs()),
     }
 
 
@@ -85,6 +94,7 @@ def expected_files() -> dict[Path, str]:
         DOC: render_doc(DOC),
         README: render_doc(README),
         PLANT_DOC: render_doc(PLANT_DOC),
+        LOCALIZER_DOC: render_doc(LOCALIZER_DOC),
     }
 
 
