@@ -7,8 +7,10 @@ Used by ``helix graph``, the main job and the graph tests. ROS-free (standard li
   terminal, or ``timeout -s INT`` / ``kill`` on the supervisor's group, reaches the supervisor
   only; it then sends each child exactly one SIGINT (a second one during a node's shutdown is
   what made rclpy nodes die with a ``KeyboardInterrupt`` traceback).
-- Stopping escalates per child group: SIGINT, then SIGTERM, then SIGKILL, each after its
-  timeout; anything a child left in its group is killed at the end.
+- Stopping goes one child at a time, the last started first (nodes stopping together can
+  hang in Fast DDS: docs/nodes.md), and escalates per child group: SIGINT, then SIGTERM,
+  then SIGKILL, each after its timeout; anything a child left in its group is killed at the
+  end.
 - Each child holds a lifeline (:mod:`helix_ros.lifeline`): a helix node stops by itself once
   the supervisor is gone, even when the supervisor was killed and could not stop it.
 - A child's stdout and stderr go to a log file (``log_dir/<name>.log``), or to the
@@ -24,7 +26,6 @@ import contextlib
 import os
 import signal
 import subprocess
-import time
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
 from pathlib import Path
@@ -169,25 +170,13 @@ class Supervisor:
     def stop(self) -> dict[str, int]:
         """Stop every child (SIGINT, SIGTERM, SIGKILL after the timeouts); their exit codes.
 
-        Children are signalled together and waited for in parallel; a negative code is the
-        signal that ended the child. Safe to call again.
+        One child at a time, the last started first, each until it has exited: Fast DDS can
+        hang a process's exit for good when another process removes endpoints while it
+        destroys its participant, which is what nodes stopping together do (docs/nodes.md,
+        "Stopping"). A negative code is the signal that ended the child. Safe to call again.
         """
-        steps = (
-            (signal.SIGINT, self.timeouts.sigint_s),
-            (signal.SIGTERM, self.timeouts.sigterm_s),
-            (signal.SIGKILL, self.timeouts.sigkill_s),
-        )
-        for sig, wait_s in steps:
-            running = [child for child in self.children if child.alive()]
-            if not running:
-                break
-            for child in running:
-                child.signals_sent.append(sig)
-                child.signal_group(sig)
-            deadline = time.monotonic() + wait_s
-            for child in running:
-                with contextlib.suppress(subprocess.TimeoutExpired):
-                    child.process.wait(max(0.0, deadline - time.monotonic()))
+        for child in reversed(self.children):
+            self._stop_child(child)
         for child in self.children:
             child.signal_group(signal.SIGKILL)  # anything the child left in its group
             child.close_log()
@@ -195,6 +184,22 @@ class Supervisor:
             self._lifeline.close()
             self._lifeline = None
         return {child.name: child.process.wait() for child in self.children}
+
+    def _stop_child(self, child: Child) -> None:
+        """SIGINT, then SIGTERM, then SIGKILL to ``child``'s group, each after its timeout,
+        until it has exited."""
+        steps = (
+            (signal.SIGINT, self.timeouts.sigint_s),
+            (signal.SIGTERM, self.timeouts.sigterm_s),
+            (signal.SIGKILL, self.timeouts.sigkill_s),
+        )
+        for sig, wait_s in steps:
+            if not child.alive():
+                return
+            child.signals_sent.append(sig)
+            child.signal_group(sig)
+            with contextlib.suppress(subprocess.TimeoutExpired):
+                child.process.wait(wait_s)
 
     def __enter__(self) -> Supervisor:
         return self

@@ -71,6 +71,29 @@ def test_stop_escalates_to_sigterm_then_sigkill(tmp_path):
     assert supervisor.stop() == codes  # a second stop is harmless
 
 
+#: On SIGINT it prints the time it got it, takes 0.3 s to stop, prints the time it exits.
+SLOW_TO_STOP = (
+    "signal.signal(signal.SIGINT, lambda *_: (print('got', time.time(), flush=True), "
+    "time.sleep(0.3), print('exits', time.time(), flush=True), sys.exit(0)))"
+)
+
+
+def _times(child, word: str) -> float:
+    return next(float(line.split()[1]) for line in child.output().splitlines() if word in line)
+
+
+def test_children_stop_one_at_a_time_the_last_started_first(tmp_path):
+    """Nodes that leave the graph together can hang in Fast DDS (docs/nodes.md): a child is
+    signalled only once the one started after it has exited."""
+    supervisor = Supervisor(os.environ, tmp_path, FAST)
+    children = [_start(supervisor, name, SLOW_TO_STOP) for name in ("first", "second", "third")]
+    assert supervisor.stop() == {"first": 0, "second": 0, "third": 0}
+    third, second, first = reversed(children)
+    assert _times(third, "exits") <= _times(second, "got")
+    assert _times(second, "exits") <= _times(first, "got")
+    assert all(child.signals_sent == [signal.SIGINT] for child in children)
+
+
 def test_nothing_of_a_child_group_is_left(tmp_path):
     supervisor = Supervisor(os.environ, tmp_path, FAST)
     parent = supervisor.start(
@@ -123,6 +146,8 @@ LATCH_SCRIPT = """
     supervisor = Supervisor({{}}, Path(tempfile.mkdtemp()))
     child = supervisor.start("sleeper", [sys.executable, "-c", sys.argv[2]])
     if sys.argv[1] == "ignore":
+        # Python up and in its sleep: a SIGINT during its start-up can end it with 1.
+        assert wait_until(lambda: "sleeping" in child.output(), 20.0)
         print("codes", supervisor.stop(), flush=True)
         sys.exit(0)
     latch = SignalLatch().install()
@@ -171,7 +196,7 @@ def test_the_latch_keeps_the_first_signal_and_ignores_the_rest(signals):
 
 def test_a_child_stops_on_sigint_even_when_the_supervisor_ignores_it():
     # A plain Python child: it would inherit the ignored SIGINT and need SIGTERM (-15).
-    process = _latch_process("ignore", "import time; time.sleep(60)")
+    process = _latch_process("ignore", "import time; print('sleeping', flush=True); time.sleep(60)")
     out, err = process.communicate(timeout=30)
     assert process.returncode == 0, err
     assert out.strip() == "codes {'sleeper': -2}"
