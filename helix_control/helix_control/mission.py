@@ -6,7 +6,8 @@ Stages (values match ``helix_msgs/ControllerState``)::
     ORIENT --approach within angle tolerance--> HOLD
     SWIM --closest approach reached but outside the position tolerance--> ALIGN (re-align)
     ORIENT/HOLD --pushed off the goal (reacquire_factor x tolerance)--> ALIGN
-    HOLD --approach off by reacquire_factor x tolerance--> ORIENT
+    HOLD --approach off by reacquire_factor x tolerance (with the estimator: or seen off
+          by the tolerance plus hold_exit_sigmas x its std)--> ORIENT
     any --bad input / fault()--> FAULT --next valid update--> ALIGN (goal) or IDLE
 
 - ALIGN and ORIENT are pure rotations (rates sum to zero) under the selected law.
@@ -164,6 +165,7 @@ class MissionParams:
     hold_confidence_sigmas: float = 0.4
     hold_confirm_frames: int = 3
     hold_settle_factor: float = 1.2
+    hold_exit_sigmas: float = 0.55
     fuzzy_integral_reset: str = "first_crossing"
     steer_integral_time_s: float = 1.0
     steer_integral_gate_rad: float = 0.03
@@ -386,6 +388,15 @@ MISSION_PARAMETERS: tuple[ParamSpec, ...] = (
         "forgotten; 0 = off, else >= 1), unless the recent frames agreed with the prediction "
         "to within a tenth of the assumed angle noise",
         bounds=(0.0, 100.0),
+        low_inclusive=True,
+    ),
+    _spec(
+        "hold_exit_sigmas",
+        "",
+        "with the estimator: HOLD is left for ORIENT once the filtered approach error less "
+        "this many std of its estimate is beyond the tolerance (the sensor sees it outside), "
+        "as well as beyond reacquire_factor x the tolerance in the prediction",
+        bounds=(0.0, 10.0),
         low_inclusive=True,
     ),
     _spec(
@@ -927,7 +938,7 @@ class Mission:
         noise, and so does the pose it predicts; behind frames that agree with the prediction
         to within :data:`_QUIET_INNOVATION_RATIO` of the assumed noise it has nothing to
         wander with, and HOLD does not wait."""
-        seen = self._seen_pose
+        seen = self._seen_approach()
         if seen is None:
             return True
         estimator, factor = self._estimator, self._params.hold_settle_factor
@@ -938,12 +949,32 @@ class Mission:
             and estimator.innovation_noise_ratio >= _QUIET_INNOVATION_RATIO
         ):
             return False
-        x_axis = quat_x_axis_floats(seen[1])
+        error_rad, std_rad = seen
         # The heading error has two axes' worth of estimation error.
-        margin = self._params.hold_confidence_sigmas * math.sqrt(2.0) * seen[2]
-        return heading_error_unchecked(x_axis, self._goal_floats[1]) + margin <= (
-            angle_tolerance_rad
-        )
+        margin = self._params.hold_confidence_sigmas * math.sqrt(2.0) * std_rad
+        return error_rad + margin <= angle_tolerance_rad
+
+    def _approach_seen_beyond(self, angle_tolerance_rad: float) -> bool:
+        """With the estimator: is the approach beyond ``angle_tolerance_rad`` at the newest
+        stamp, by the filtered pose, with ``hold_exit_sigmas`` of its uncertainty to spare?
+        Then HOLD goes back to ORIENT: an entry on a frame whose filter error happened to
+        point inside is caught by the frames that follow (the robot is still: the filtered
+        pose settles on where it is)."""
+        seen = self._seen_approach()
+        if seen is None:
+            return False
+        error_rad, std_rad = seen
+        margin = self._params.hold_exit_sigmas * math.sqrt(2.0) * std_rad
+        return error_rad - margin > angle_tolerance_rad
+
+    def _seen_approach(self) -> tuple[float, float] | None:
+        """The approach error of the filtered pose at the newest stamp and the filter's
+        per-axis std [rad]; None without the estimator or before the first pose."""
+        seen = self._seen_pose
+        if seen is None:
+            return None
+        x_axis = quat_x_axis_floats(seen[1])
+        return heading_error_unchecked(x_axis, self._goal_floats[1]), seen[2]
 
     def _steer_with_integral(
         self, errors: tuple, heading_rad: float, dt_s: float, params: MissionParams
@@ -982,7 +1013,9 @@ class Mission:
                 self._enter(_ALIGN)
                 continue
             if stage == _HOLD:
-                if approach_error > params.reacquire_factor * angle_tolerance_rad:
+                if approach_error > params.reacquire_factor * angle_tolerance_rad or (
+                    self._approach_seen_beyond(angle_tolerance_rad)
+                ):
                     self._enter(_ORIENT)
                     continue
                 return self._output(

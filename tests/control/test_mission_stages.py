@@ -20,6 +20,7 @@ from helix_core.rotations import (
     matrix_from_x_axis,
     matrix_to_quat,
     quat_exp_floats,
+    quat_from_rotvec,
     quat_multiply_floats,
 )
 from helix_sim.params import config_from_overrides
@@ -278,6 +279,28 @@ def test_hold_needs_the_check_on_hold_confirm_frames_frames_in_a_row(estimator):
         assert frames_to_hold(3) == first + 2 and frames_to_hold(5) == first + 4
     else:
         assert frames_to_hold(5) == first
+
+
+def test_hold_goes_back_to_orient_when_the_filtered_pose_sees_the_approach_outside():
+    """A still robot, 30 Hz frames: HOLD on the approach, then every frame 0.07 deg off it
+    (beyond the 0.05 deg tolerance, inside the 0.1 deg band of ``reacquire_factor``): with
+    the shipped ``hold_exit_sigmas`` the filtered pose takes HOLD back to ORIENT; with the
+    exit check out of reach (10 std) HOLD stays, as the predicted error never leaves the
+    band."""
+
+    def stages_after_the_step(exit_sigmas: float) -> list[Stage]:
+        mission = Mission(MissionParams(hold_exit_sigmas=exit_sigmas))
+        mission.set_goal(Goal([0.0, 0.0, 0.0], [1.0, 0.0, 0.0]))
+        off = quat_from_rotvec([0.0, 0.0, math.radians(0.07)])
+        stages = []
+        for k in range(1, 300):
+            out = mission.update(k / 30.0, [0, 0, 0], IDENTITY if k < 150 else off)
+            stages.append(out.stage)
+        assert stages[148] == Stage.HOLD
+        return stages[149:]
+
+    assert Stage.ORIENT in stages_after_the_step(MissionParams().hold_exit_sigmas)
+    assert set(stages_after_the_step(10.0)) == {Stage.HOLD}
 
 
 def _fly_fig6(factor: float, angle_noise_rad: float = 0.0, seed: int = 0):

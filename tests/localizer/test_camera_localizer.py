@@ -11,7 +11,7 @@ Four OS processes, the installed executables, in /helix on the test's own domain
 - the ``goal`` command with ``--wait``.
 
 The test listens to the truth, the camera, the rates and the controller state. It asserts
-HOLD with the true errors within 10 um and 0.01 rad, five missions in a row (the simulator's
+HOLD with the true errors within 10 um and 0.1 deg, five missions in a row (the simulator's
 ``reset`` puts the robot back at the start; the controller keeps its goal and flies it
 again), then switches the camera off (its outage parameters) and asserts FAULT "stale pose"
 with zero rates within ``pose_timeout_s`` plus a margin, and a new HOLD once frames return.
@@ -24,7 +24,7 @@ import math
 
 import numpy as np
 import pytest
-from camera_headless import FIG6_APPROACH, FIG6_POSITION_M
+from camera_headless import FIG6_APPROACH, FIG6_POSITION_M, ISSUE_APPROACH_DEG, ISSUE_POSITION_M
 
 from helix_bringup.graph import GraphOptions, graph_nodes, node_command
 from support.processes import Child, executable, running
@@ -58,14 +58,14 @@ FAULT_MARGIN_S = 0.25  # sim time, for message delivery and /clock steps
 OUTAGE_S = 1.5
 OUTAGE_LEAD_S = 0.2
 HOLD_FOR_S = 1.0
-# What every mission behind the camera must end within, true errors: 10 um and 0.01 rad (0.57
-# deg). Issue 13 asks 0.1 deg; the shipped defaults miss it in a few runs (one here: 0.112 deg
-# at load 12; 7 of 768 robustness-map runs, docs/robustness_map.md; headless behind this
-# camera 3 of 2000 missions, at most 0.102 deg, i.e. 0.75 % of five-mission runs:
-# `python tests/localizer/camera_headless.py --seeds 2000`): the report line prints each
-# mission's figure.
-POSITION_TOLERANCE_M = 10e-6
-APPROACH_TOLERANCE_RAD = 0.01
+# What every mission behind the camera must end within, true errors: issue 13's 10 um and
+# 0.1 deg. Headless behind this camera 1 of 7000 missions ends beyond 0.1 deg with the shipped
+# defaults (0.1115 deg; 23 before HOLD went back to ORIENT when the filtered pose sees the
+# approach outside), i.e. 0.07 % of five-mission runs:
+# `python tests/localizer/camera_headless.py --seeds 7000 --jobs 2`. The report line prints
+# each mission's figure.
+POSITION_TOLERANCE_M = ISSUE_POSITION_M
+APPROACH_TOLERANCE_RAD = math.radians(ISSUE_APPROACH_DEG)
 MISSIONS = 5
 HOLD, FAULT = 4, 5
 
