@@ -11,8 +11,8 @@ poses stamped now, from this thread, with its pose thread stopped. Each part of 
 is timed: the pose's bytes read, its check, the gate, the mission step (estimator and law),
 the rates' publish (the end of what ``flagella_rates`` waits for), the state's publish; one
 pose per period, the thread asleep in between, as the node's pose thread is (its caches go
-cold while it waits). Prints the median of each part [us] and the time until the rates are out.
-Not a test.
+cold while it waits). Prints the median of each part [us] and their sum up to the rates'
+publish. Not a test.
 """
 
 from __future__ import annotations
@@ -131,7 +131,7 @@ def main() -> int:
             print("|---|---|")
             for name, label in (*PARTS, ("callback", "whole callback")):
                 print(f"| {label} | {medians[name]:.1f} |")
-            print(f"rates out {rates_out_us:.0f} us after the pose was taken")
+            print(f"rates out after {rates_out_us:.0f} us (the medians of the parts before them)")
     finally:
         context.try_shutdown()
     return 0
