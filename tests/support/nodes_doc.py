@@ -5,9 +5,8 @@ shipped parameter YAML files, from the spec tuples.
     python tests/support/nodes_doc.py --check    # exit 1 if any is out of date
 
 The tables and files are rendered by :mod:`helix_core.parameters` from
-``helix_sim.params.PARAMETERS``,
-``helix_control.mission.MISSION_PARAMETERS``, ``helix_sim.camera_model.CAMERA_PARAMETERS``
-and the nodes' ``NODE_PARAMETERS``, so nothing
+``helix_sim.params.PARAMETERS``, ``helix_control.mission.MISSION_PARAMETERS``,
+``helix_sim.camera_model.CAMERA_PARAMETERS`` and the nodes' ``NODE_PARAMETERS``, so nothing
 is listed twice; ``tests/nodes/test_nodes_docs.py`` checks the files match.
 """
 
