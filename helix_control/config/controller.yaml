@@ -75,8 +75,10 @@
     hold_confirm_frames: 3
     # with the estimator: HOLD also waits until the estimated body-rate bias is known to within this factor of its std with still helices (the last turn's model error forgotten; 0 = off, else >= 1), unless the recent frames agreed with the prediction to within a tenth of the assumed angle noise; [0, 100]
     hold_settle_factor: 1.2
-    # with the estimator: HOLD is left for ORIENT once the filtered approach error less this many std of its estimate is beyond the tolerance (the sensor sees it outside), as well as beyond reacquire_factor x the tolerance in the prediction; [0, 10]
+    # with the estimator: HOLD is left for ORIENT once the approach of the mean of the frames taken in HOLD (the robot is still there), less this many std of that mean, is beyond the tolerance; [0, 10]
     hold_exit_sigmas: 0.55
+    # with the estimator: that check waits for this many frames taken in HOLD (a few frames' noise must not close the door); [1, 1000]
+    hold_exit_frames: 10
     # with the estimator: first_crossing zeroes each fuzzy-PI integral when its error first changes sign (the overshoot of the turn), none keeps it; one of first_crossing, none
     fuzzy_integral_reset: "first_crossing"
     # with the estimator, steer mode: SWIM also steers on the helix errors integrated over this time, so a steady turn (a disturbance, a weak helix) does not hold the heading off the goal (0 = off) [s]; [0, 100]

@@ -6,8 +6,8 @@ Stages (values match ``helix_msgs/ControllerState``)::
     ORIENT --approach within angle tolerance--> HOLD
     SWIM --closest approach reached but outside the position tolerance--> ALIGN (re-align)
     ORIENT/HOLD --pushed off the goal (reacquire_factor x tolerance)--> ALIGN
-    HOLD --approach off by reacquire_factor x tolerance (with the estimator: or seen off
-          by the tolerance plus hold_exit_sigmas x its std)--> ORIENT
+    HOLD --approach off by reacquire_factor x tolerance (with the estimator: the mean of
+          the frames taken in HOLD off by the tolerance plus hold_exit_sigmas x its std)--> ORIENT
     any --bad input / fault()--> FAULT --next valid update--> ALIGN (goal) or IDLE
 
 - ALIGN and ORIENT are pure rotations (rates sum to zero) under the selected law.
@@ -166,6 +166,7 @@ class MissionParams:
     hold_confirm_frames: int = 3
     hold_settle_factor: float = 1.2
     hold_exit_sigmas: float = 0.55
+    hold_exit_frames: int = 10
     fuzzy_integral_reset: str = "first_crossing"
     steer_integral_time_s: float = 1.0
     steer_integral_gate_rad: float = 0.03
@@ -393,11 +394,20 @@ MISSION_PARAMETERS: tuple[ParamSpec, ...] = (
     _spec(
         "hold_exit_sigmas",
         "",
-        "with the estimator: HOLD is left for ORIENT once the filtered approach error less "
-        "this many std of its estimate is beyond the tolerance (the sensor sees it outside), "
-        "as well as beyond reacquire_factor x the tolerance in the prediction",
+        "with the estimator: HOLD is left for ORIENT once the approach of the mean of the "
+        "frames taken in HOLD (the robot is still there), less this many std of that mean, "
+        "is beyond the tolerance",
         bounds=(0.0, 10.0),
         low_inclusive=True,
+    ),
+    _spec(
+        "hold_exit_frames",
+        "",
+        "with the estimator: that check waits for this many frames taken in HOLD (a few "
+        "frames' noise must not close the door)",
+        bounds=(1, 1000),
+        low_inclusive=True,
+        integer=True,
     ),
     _spec(
         "fuzzy_integral_reset",
@@ -711,6 +721,10 @@ class Mission:
         self._seen_pose: tuple | None = None
         self._steer_integral = (0.0, 0.0, 0.0)
         self._hold_checks_passed = 0
+        # HOLD with the estimator: the measured body +X axes of the frames taken since its
+        # zero rates act (the robot is still there), summed: (x, y, z, count).
+        self._hold_from_s = math.inf
+        self._still_axes = (0.0, 0.0, 0.0, 0)
 
     def _build_estimator(self) -> PoseEstimator | None:
         if self._params.estimator == "none":
@@ -782,6 +796,10 @@ class Mission:
         self._law.reset()
         self._steer_integral = (0.0, 0.0, 0.0)
         self._hold_checks_passed = 0
+        if stage == _HOLD:
+            last = self._last_now_s
+            self._hold_from_s = math.inf if last is None else last
+            self._still_axes = (0.0, 0.0, 0.0, 0)
 
     # -- the loop ------------------------------------------------------------------------
 
@@ -857,9 +875,10 @@ class Mission:
             self._last_now_s = now
             dt_s = 0.0 if last is None else now - last
             inverse = 1.0 / norm
-            estimate = estimator.update(
-                t, (px, py, pz), (qx * inverse, qy * inverse, qz * inverse, qw * inverse), now
-            )
+            measured = (qx * inverse, qy * inverse, qz * inverse, qw * inverse)
+            estimate = estimator.update(t, (px, py, pz), measured, now)
+            if self.stage == _HOLD and estimate.accepted and t >= self._hold_from_s:
+                self._add_still_axis(quat_x_axis_floats(measured))
             (px, py, pz), (qx, qy, qz, qw) = estimate.position_m, estimate.orientation_xyzw
             norm = 1.0
             self._seen_pose = (
@@ -938,7 +957,7 @@ class Mission:
         noise, and so does the pose it predicts; behind frames that agree with the prediction
         to within :data:`_QUIET_INNOVATION_RATIO` of the assumed noise it has nothing to
         wander with, and HOLD does not wait."""
-        seen = self._seen_approach()
+        seen = self._seen_pose
         if seen is None:
             return True
         estimator, factor = self._estimator, self._params.hold_settle_factor
@@ -949,32 +968,36 @@ class Mission:
             and estimator.innovation_noise_ratio >= _QUIET_INNOVATION_RATIO
         ):
             return False
-        error_rad, std_rad = seen
+        error_rad = heading_error_unchecked(quat_x_axis_floats(seen[1]), self._goal_floats[1])
         # The heading error has two axes' worth of estimation error.
-        margin = self._params.hold_confidence_sigmas * math.sqrt(2.0) * std_rad
+        margin = self._params.hold_confidence_sigmas * math.sqrt(2.0) * seen[2]
         return error_rad + margin <= angle_tolerance_rad
 
-    def _approach_seen_beyond(self, angle_tolerance_rad: float) -> bool:
-        """With the estimator: is the approach beyond ``angle_tolerance_rad`` at the newest
-        stamp, by the filtered pose, with ``hold_exit_sigmas`` of its uncertainty to spare?
-        Then HOLD goes back to ORIENT: an entry on a frame whose filter error happened to
-        point inside is caught by the frames that follow (the robot is still: the filtered
-        pose settles on where it is)."""
-        seen = self._seen_approach()
-        if seen is None:
+    def _add_still_axis(self, x_axis: tuple) -> None:
+        sx, sy, sz, count = self._still_axes
+        self._still_axes = (sx + x_axis[0], sy + x_axis[1], sz + x_axis[2], count + 1)
+
+    def _still_approach_beyond(self, angle_tolerance_rad: float) -> bool:
+        """With the estimator, in HOLD: is the approach beyond ``angle_tolerance_rad`` by the
+        mean of the measured body +X axes of the frames taken since HOLD's zero rates act,
+        with ``hold_exit_sigmas`` of that mean's std (``estimator_angle_noise_rad / sqrt
+        N`` per axis) to spare? The robot is still in HOLD, so the mean converges on where
+        it points: an entry on a frame whose filter error happened to point inside is caught
+        as the frames add up, and the filter's own wander (which a still robot does not
+        have) does not end HOLD. A turn the robot makes in HOLD (a disturbance, a push)
+        moves the mean by half as much as the robot. False before ``hold_exit_frames``
+        such frames."""
+        sx, sy, sz, count = self._still_axes
+        norm = math.sqrt(sx * sx + sy * sy + sz * sz)
+        if count < self._params.hold_exit_frames or norm == 0.0:
             return False
-        error_rad, std_rad = seen
+        inverse = 1.0 / norm
+        error_rad = heading_error_unchecked(
+            (sx * inverse, sy * inverse, sz * inverse), self._goal_floats[1]
+        )
+        std_rad = self._params.estimator_angle_noise_rad / math.sqrt(count)
         margin = self._params.hold_exit_sigmas * math.sqrt(2.0) * std_rad
         return error_rad - margin > angle_tolerance_rad
-
-    def _seen_approach(self) -> tuple[float, float] | None:
-        """The approach error of the filtered pose at the newest stamp and the filter's
-        per-axis std [rad]; None without the estimator or before the first pose."""
-        seen = self._seen_pose
-        if seen is None:
-            return None
-        x_axis = quat_x_axis_floats(seen[1])
-        return heading_error_unchecked(x_axis, self._goal_floats[1]), seen[2]
 
     def _steer_with_integral(
         self, errors: tuple, heading_rad: float, dt_s: float, params: MissionParams
@@ -1013,8 +1036,10 @@ class Mission:
                 self._enter(_ALIGN)
                 continue
             if stage == _HOLD:
-                if approach_error > params.reacquire_factor * angle_tolerance_rad or (
-                    self._approach_seen_beyond(angle_tolerance_rad)
+                if (
+                    self._still_approach_beyond(angle_tolerance_rad)
+                    if estimator is not None
+                    else approach_error > params.reacquire_factor * angle_tolerance_rad
                 ):
                     self._enter(_ORIENT)
                     continue

@@ -281,26 +281,52 @@ def test_hold_needs_the_check_on_hold_confirm_frames_frames_in_a_row(estimator):
         assert frames_to_hold(5) == first
 
 
-def test_hold_goes_back_to_orient_when_the_filtered_pose_sees_the_approach_outside():
-    """A still robot, 30 Hz frames: HOLD on the approach, then every frame 0.07 deg off it
-    (beyond the 0.05 deg tolerance, inside the 0.1 deg band of ``reacquire_factor``): with
-    the shipped ``hold_exit_sigmas`` the filtered pose takes HOLD back to ORIENT; with the
-    exit check out of reach (10 std) HOLD stays, as the predicted error never leaves the
-    band."""
+def test_hold_goes_back_to_orient_when_the_frames_in_hold_see_the_approach_outside():
+    """A still robot, 30 Hz frames: HOLD on the approach, then every frame taken in HOLD
+    0.07 deg off it (beyond the 0.05 deg tolerance, inside the 0.1 deg band of
+    ``reacquire_factor``: HOLD was entered on frames that said otherwise). With the shipped
+    ``hold_exit_sigmas`` the mean of those frames takes HOLD back to ORIENT once it is known
+    to within the margin (0.05 deg + 0.55 sqrt 2 x 2 mrad / sqrt N < 0.07 deg: N > 19.9);
+    with the check out of reach (10 std) HOLD stays."""
 
-    def stages_after_the_step(exit_sigmas: float) -> list[Stage]:
+    def stages_in_hold(exit_sigmas: float) -> list[Stage]:
         mission = Mission(MissionParams(hold_exit_sigmas=exit_sigmas))
         mission.set_goal(Goal([0.0, 0.0, 0.0], [1.0, 0.0, 0.0]))
         off = quat_from_rotvec([0.0, 0.0, math.radians(0.07)])
-        stages = []
-        for k in range(1, 300):
-            out = mission.update(k / 30.0, [0, 0, 0], IDENTITY if k < 150 else off)
-            stages.append(out.stage)
-        assert stages[148] == Stage.HOLD
-        return stages[149:]
+        stages: list[Stage] = []
+        for k in range(1, 400):
+            held = Stage.HOLD in stages
+            stages.append(mission.update(k / 30.0, [0, 0, 0], off if held else IDENTITY).stage)
+        return stages[stages.index(Stage.HOLD) :]
 
-    assert Stage.ORIENT in stages_after_the_step(MissionParams().hold_exit_sigmas)
-    assert set(stages_after_the_step(10.0)) == {Stage.HOLD}
+    shipped = stages_in_hold(MissionParams().hold_exit_sigmas)
+    assert 20 <= shipped.index(Stage.ORIENT) <= 30
+    assert set(stages_in_hold(10.0)) == {Stage.HOLD}
+
+
+def test_a_still_robot_behind_noisy_frames_stays_in_hold():
+    """A still robot on the approach, 30 Hz frames with a camera's 2 um / 2 mrad of noise,
+    25 s for each of 20 seeds: every run reaches HOLD and leaves it less than once per run
+    on average (3 times in all on 2026-12-21). With the exit of ``b84a31c`` (the filtered
+    pose against the tolerance) it left 663 times: the filter wanders about where a still
+    robot is, the mean of the frames taken in HOLD converges on it."""
+    exits, held = 0, 0
+    for seed in range(20):
+        rng = np.random.default_rng(seed)
+        mission = Mission(MissionParams())
+        mission.set_goal(Goal([0.0, 0.0, 0.0], [1.0, 0.0, 0.0]))
+        stages = [
+            mission.update(
+                k / 30.0,
+                2e-6 * rng.standard_normal(3),
+                quat_from_rotvec(2e-3 * rng.standard_normal(3)),
+            ).stage
+            for k in range(1, 750)
+        ]
+        held += Stage.HOLD in stages
+        exits += sum(a == Stage.HOLD != b for a, b in zip(stages, stages[1:]))
+    assert held == 20
+    assert exits < 20, exits
 
 
 def _fly_fig6(factor: float, angle_noise_rad: float = 0.0, seed: int = 0):

@@ -59,9 +59,8 @@ OUTAGE_S = 1.5
 OUTAGE_LEAD_S = 0.2
 HOLD_FOR_S = 1.0
 # What every mission behind the camera must end within, true errors: issue 13's 10 um and
-# 0.1 deg. Headless behind this camera 1 of 7000 missions ends beyond 0.1 deg with the shipped
-# defaults (0.1115 deg; 23 before HOLD went back to ORIENT when the filtered pose sees the
-# approach outside), i.e. 0.07 % of five-mission runs:
+# 0.1 deg. Headless behind this camera 2 of 7000 missions end beyond 0.1 deg with the shipped
+# defaults (0.1031 and 0.1026 deg), i.e. 0.14 % of five-mission runs:
 # `python tests/localizer/camera_headless.py --seeds 7000 --jobs 2`. The report line prints
 # each mission's figure.
 POSITION_TOLERANCE_M = ISSUE_POSITION_M
