@@ -79,6 +79,8 @@
     hold_exit_sigmas: 0.55
     # with the estimator: that check waits for this many frames taken in HOLD (a few frames' noise must not close the door); [1, 1000]
     hold_exit_frames: 10
+    # with the estimator: that mean weighs each of the first this many frames equally, then forgets with this time constant in frames (a drift late in a long HOLD is seen within about as many frames); [1, 100000]
+    hold_average_frames: 90
     # with the estimator: first_crossing zeroes each fuzzy-PI integral when its error first changes sign (the overshoot of the turn), none keeps it; one of first_crossing, none
     fuzzy_integral_reset: "first_crossing"
     # with the estimator, steer mode: SWIM also steers on the helix errors integrated over this time, so a steady turn (a disturbance, a weak helix) does not hold the heading off the goal (0 = off) [s]; [0, 100]

@@ -6,8 +6,9 @@ Stages (values match ``helix_msgs/ControllerState``)::
     ORIENT --approach within angle tolerance--> HOLD
     SWIM --closest approach reached but outside the position tolerance--> ALIGN (re-align)
     ORIENT/HOLD --pushed off the goal (reacquire_factor x tolerance)--> ALIGN
-    HOLD --approach off by reacquire_factor x tolerance (with the estimator: the mean of
-          the frames taken in HOLD off by the tolerance plus hold_exit_sigmas x its std)--> ORIENT
+    HOLD --approach off by reacquire_factor x tolerance (with the estimator instead: the
+          mean of the frames taken in HOLD off by the tolerance plus hold_exit_sigmas x its
+          std)--> ORIENT
     any --bad input / fault()--> FAULT --next valid update--> ALIGN (goal) or IDLE
 
 - ALIGN and ORIENT are pure rotations (rates sum to zero) under the selected law.
@@ -167,6 +168,7 @@ class MissionParams:
     hold_settle_factor: float = 1.2
     hold_exit_sigmas: float = 0.55
     hold_exit_frames: int = 10
+    hold_average_frames: int = 90
     fuzzy_integral_reset: str = "first_crossing"
     steer_integral_time_s: float = 1.0
     steer_integral_gate_rad: float = 0.03
@@ -406,6 +408,16 @@ MISSION_PARAMETERS: tuple[ParamSpec, ...] = (
         "with the estimator: that check waits for this many frames taken in HOLD (a few "
         "frames' noise must not close the door)",
         bounds=(1, 1000),
+        low_inclusive=True,
+        integer=True,
+    ),
+    _spec(
+        "hold_average_frames",
+        "",
+        "with the estimator: that mean weighs each of the first this many frames equally, "
+        "then forgets with this time constant in frames (a drift late in a long HOLD is seen "
+        "within about as many frames)",
+        bounds=(1, 100000),
         low_inclusive=True,
         integer=True,
     ),
@@ -721,8 +733,8 @@ class Mission:
         self._seen_pose: tuple | None = None
         self._steer_integral = (0.0, 0.0, 0.0)
         self._hold_checks_passed = 0
-        # HOLD with the estimator: the measured body +X axes of the frames taken since its
-        # zero rates act (the robot is still there), summed: (x, y, z, count).
+        # HOLD with the estimator: the mean of the measured body +X axes of the frames taken
+        # since its zero rates act (the robot is still there): (x, y, z, frame count).
         self._hold_from_s = math.inf
         self._still_axes = (0.0, 0.0, 0.0, 0)
 
@@ -974,29 +986,42 @@ class Mission:
         return error_rad + margin <= angle_tolerance_rad
 
     def _add_still_axis(self, x_axis: tuple) -> None:
-        sx, sy, sz, count = self._still_axes
-        self._still_axes = (sx + x_axis[0], sy + x_axis[1], sz + x_axis[2], count + 1)
+        """Take one frame's body +X into HOLD's mean: the plain mean of the first
+        ``hold_average_frames`` frames, then an exponential one of that time constant."""
+        mx, my, mz, count = self._still_axes
+        count += 1
+        weight = 1.0 / min(count, self._params.hold_average_frames)
+        self._still_axes = (
+            mx + weight * (x_axis[0] - mx),
+            my + weight * (x_axis[1] - my),
+            mz + weight * (x_axis[2] - mz),
+            count,
+        )
 
     def _still_approach_beyond(self, angle_tolerance_rad: float) -> bool:
         """With the estimator, in HOLD: is the approach beyond ``angle_tolerance_rad`` by the
-        mean of the measured body +X axes of the frames taken since HOLD's zero rates act,
-        with ``hold_exit_sigmas`` of that mean's std (``estimator_angle_noise_rad / sqrt
-        N`` per axis) to spare? The robot is still in HOLD, so the mean converges on where
-        it points: an entry on a frame whose filter error happened to point inside is caught
-        as the frames add up, and the filter's own wander (which a still robot does not
-        have) does not end HOLD. A turn the robot makes in HOLD (a disturbance, a push)
-        moves the mean by half as much as the robot. False before ``hold_exit_frames``
-        such frames."""
-        sx, sy, sz, count = self._still_axes
-        norm = math.sqrt(sx * sx + sy * sy + sz * sz)
-        if count < self._params.hold_exit_frames or norm == 0.0:
+        mean of the measured body +X axes of the frames taken since HOLD's zero rates act
+        (:meth:`_add_still_axis`), with ``hold_exit_sigmas`` of that mean's std
+        (``estimator_angle_noise_rad / sqrt N`` per axis, N at most ``hold_average_frames``)
+        to spare? The robot is still in HOLD, so the mean converges on where it points: an
+        entry on a frame whose filter error happened to point inside is caught as the frames
+        add up, and the filter's own wander (which a still robot does not have) does not end
+        HOLD. A drift in HOLD (a disturbance, a push) shows in the mean with a lag of about
+        half its duration, at most about ``hold_average_frames``. False before
+        ``hold_exit_frames`` such frames."""
+        params = self._params
+        mx, my, mz, count = self._still_axes
+        norm = math.sqrt(mx * mx + my * my + mz * mz)
+        if count < params.hold_exit_frames or norm == 0.0:
             return False
         inverse = 1.0 / norm
         error_rad = heading_error_unchecked(
-            (sx * inverse, sy * inverse, sz * inverse), self._goal_floats[1]
+            (mx * inverse, my * inverse, mz * inverse), self._goal_floats[1]
         )
-        std_rad = self._params.estimator_angle_noise_rad / math.sqrt(count)
-        margin = self._params.hold_exit_sigmas * math.sqrt(2.0) * std_rad
+        std_rad = params.estimator_angle_noise_rad / math.sqrt(
+            min(count, params.hold_average_frames)
+        )
+        margin = params.hold_exit_sigmas * math.sqrt(2.0) * std_rad
         return error_rad - margin > angle_tolerance_rad
 
     def _steer_with_integral(

@@ -304,6 +304,30 @@ def test_hold_goes_back_to_orient_when_the_frames_in_hold_see_the_approach_outsi
     assert set(stages_in_hold(10.0)) == {Stage.HOLD}
 
 
+def test_a_drift_late_in_a_long_hold_is_seen_within_hold_average_frames():
+    """20 s of HOLD on the approach (30 Hz, noise-free), then every frame 0.1 deg off: the
+    mean forgets with ``hold_average_frames`` (90) and takes HOLD back to ORIENT within about
+    that many frames (0.1 deg x (1 - (1 - 1/90)^k) beyond 0.05 deg + the margin: k = 81); a
+    plain mean of all the 600 frames would take longer than HOLD has lasted."""
+
+    def frames_until_orient(average_frames: int) -> int:
+        mission = Mission(MissionParams(hold_average_frames=average_frames))
+        mission.set_goal(Goal([0.0, 0.0, 0.0], [1.0, 0.0, 0.0]))
+        off = quat_from_rotvec([0.0, 0.0, math.radians(0.1)])
+        held_from = None
+        for k in range(1, 2000):
+            late = held_from is not None and k > held_from + 600
+            stage = mission.update(k / 30.0, [0, 0, 0], off if late else IDENTITY).stage
+            if held_from is None and stage == Stage.HOLD:
+                held_from = k
+            if late and stage == Stage.ORIENT:
+                return k - held_from - 600
+        return 2000
+
+    assert 70 <= frames_until_orient(MissionParams().hold_average_frames) <= 95
+    assert frames_until_orient(100000) > 600
+
+
 def test_a_still_robot_behind_noisy_frames_stays_in_hold():
     """A still robot on the approach, 30 Hz frames with a camera's 2 um / 2 mrad of noise,
     25 s for each of 20 seeds: every run reaches HOLD and leaves it less than once per run
