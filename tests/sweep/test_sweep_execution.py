@@ -161,7 +161,12 @@ def test_plot_writes_a_png_heat_map_of_two_axes(tmp_path):
 
 
 def stop_midway_then_resume(out, args, send, total):
-    """Start ``sweep ARGS``, ``send(pid)`` once rows are on disk, check, rerun to the end."""
+    """Start ``sweep ARGS``, ``send(pid)`` once rows are on disk, check, rerun to the end.
+
+    The store writes its first part after ``flush_interval_s`` (1 s) of runs, so the sweep
+    must take several times that to be stopped midway on a fast machine: with 5 s runs of
+    fig3 the 100 runs of the Ctrl-C test once all finished before the signal (CI of
+    ``8d64d06``); the callers' 20 s runs take about 8 s on 2 workers."""
     child = subprocess.Popen(
         sweep_command(*args),
         env=sweep_env(),
@@ -198,7 +203,7 @@ def stop_midway_then_resume(out, args, send, total):
 
 def test_ctrl_c_stops_cleanly_leaving_whole_rows_and_the_rerun_completes(tmp_path):
     out = tmp_path / "out"
-    args = ["--case", "fig3", "--duration", "5", "--seeds", "50", "--grid", "p_gain=20,50"]
+    args = ["--case", "fig3", "--duration", "20", "--seeds", "50", "--grid", "p_gain=20,50"]
     args += ["--workers", "2", "--out", out]
     # as a terminal's Ctrl-C: SIGINT to the whole process group, the workers too
     stop_midway_then_resume(out, args, lambda pid: os.killpg(pid, signal.SIGINT), 100)
@@ -226,7 +231,7 @@ def test_the_workers_do_not_report_a_heartbeat_that_meets_the_closed_scheduler(c
 
 def test_sigterm_stops_an_in_process_sweep_cleanly_too(tmp_path):
     out = tmp_path / "out"
-    args = ["--case", "fig3", "--duration", "5", "--seeds", "30", "--grid", "p_gain=20,50"]
+    args = ["--case", "fig3", "--duration", "20", "--seeds", "30", "--grid", "p_gain=20,50"]
     args += ["--workers", "0", "--out", out]
     stop_midway_then_resume(out, args, lambda pid: os.kill(pid, signal.SIGTERM), 60)
 
