@@ -13,15 +13,7 @@ from helix_experiments.experiments import resolve, run_setup
 from helix_sim.camera_model import CameraModel, CameraParams
 from helix_sim.params import SensorParams, config_from_overrides
 from helix_sim.plant import Plant
-
-CAMERA = {
-    "pose_rate_hz": 30.0,
-    "latency_s": 0.05,
-    "latency_jitter_s": 0.01,
-    "frame_drop_probability": 0.05,
-    "position_noise_m": 2e-6,
-    "angle_noise_rad": 2e-3,
-}
+from support.cameras import ISSUE_CAMERA as CAMERA
 
 
 def test_fig6_with_a_perfect_sensor_and_no_estimator_is_todays_run():

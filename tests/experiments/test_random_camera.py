@@ -5,19 +5,11 @@ within its 20 s and stays there (``experiment random --count 500 --param ...``, 
 With ``estimator=none`` none of them gets there (checked: 0 of 100)."""
 
 from helix_experiments.experiments import resolve_random, run_random
-
-CAMERA = {
-    "pose_rate_hz": 30.0,
-    "latency_s": 0.05,
-    "latency_jitter_s": 0.01,
-    "frame_drop_probability": 0.05,
-    "position_noise_m": 2e-6,
-    "angle_noise_rad": 2e-3,
-}
+from support.cameras import ISSUE_CAMERA
 
 
 def test_500_random_orientations_behind_a_camera_are_within_0p1_deg_within_20_s():
-    params, sim = resolve_random(overrides=CAMERA)
+    params, sim = resolve_random(overrides=ISSUE_CAMERA)
     result = run_random(params, sim, count=500, seed=0, duration_s=20.0)
     worst = result["worst"]
     assert result["converged"] == 500, worst
