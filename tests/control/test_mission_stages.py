@@ -283,11 +283,10 @@ def test_hold_needs_the_check_on_hold_confirm_frames_frames_in_a_row(estimator):
 
 def test_hold_goes_back_to_orient_when_the_frames_in_hold_see_the_approach_outside():
     """A still robot, 30 Hz frames: HOLD on the approach, then every frame taken in HOLD
-    0.07 deg off it (beyond the 0.05 deg tolerance, inside the 0.1 deg band of
-    ``reacquire_factor``: HOLD was entered on frames that said otherwise). With the shipped
-    ``hold_exit_sigmas`` the mean of those frames takes HOLD back to ORIENT once it is known
-    to within the margin (0.05 deg + 0.55 sqrt 2 x 2 mrad / sqrt N < 0.07 deg: N > 19.9);
-    with the check out of reach (10 std) HOLD stays."""
+    0.07 deg off it (beyond the 0.05 deg tolerance: HOLD was entered on frames that said
+    otherwise). With the shipped ``hold_exit_sigmas`` the mean of those frames takes HOLD
+    back to ORIENT once it is known to within the margin (0.05 deg + 0.55 sqrt 2 x 2 mrad /
+    sqrt N < 0.07 deg: N > 19.9); with the check out of reach (10 std) HOLD stays."""
 
     def stages_in_hold(exit_sigmas: float) -> list[Stage]:
         mission = Mission(MissionParams(hold_exit_sigmas=exit_sigmas))

@@ -166,7 +166,7 @@ def stop_midway_then_resume(out, args, send, total):
     The store writes its first part after ``flush_interval_s`` (1 s) of runs, so the sweep
     must take several times that to be stopped midway on a fast machine: with 5 s runs of
     fig3 the 100 runs of the Ctrl-C test once all finished before the signal (CI of
-    ``8d64d06``); the callers' 20 s runs take about 8 s on 2 workers."""
+    ``8d64d06``); the callers' sweeps of 20 s runs take about 8 s."""
     child = subprocess.Popen(
         sweep_command(*args),
         env=sweep_env(),
