@@ -92,7 +92,9 @@ class Step(NamedTuple):
 
 class MissionController:
     """The staged mission (:class:`helix_control.mission.Mission`) toward ``goal``; done at
-    FAULT, or once HOLD has lasted ``hold_for_s`` [s] (0: at the first HOLD)."""
+    FAULT, or once HOLD has lasted ``hold_for_s`` [s] (0: at the first HOLD), or, with
+    ``past_first_hold_s`` [s] set, that long after the first HOLD began whatever the stages
+    did since (``hold_for_s`` is then not used)."""
 
     def __init__(
         self,
@@ -100,12 +102,15 @@ class MissionController:
         goal: Goal,
         plant: PlantParams | None = None,
         hold_for_s: float = 0.0,
+        past_first_hold_s: float | None = None,
     ):
         self.mission = Mission(params, plant)
         self.mission.set_goal(goal)
         self.target = tuple(goal.approach.tolist())
-        self.hold_for_s = float(hold_for_s)
+        self.hold_for_s = math.inf if past_first_hold_s is not None else float(hold_for_s)
+        self.past_first_hold_s = past_first_hold_s
         self.hold_since_s: float | None = None
+        self.first_hold_s: float | None = None
         self.stage_changes = 0
         self._stage = self.mission.stage
 
@@ -116,10 +121,17 @@ class MissionController:
             self._stage, self.stage_changes = stage, self.stage_changes + 1
         if stage == _HOLD:
             self.hold_since_s = now_s if self.hold_since_s is None else self.hold_since_s
+            self.first_hold_s = now_s if self.first_hold_s is None else self.first_hold_s
         else:
             self.hold_since_s = None
-        done = stage == _FAULT or (
-            self.hold_since_s is not None and now_s - self.hold_since_s >= self.hold_for_s
+        done = (
+            stage == _FAULT
+            or (self.hold_since_s is not None and now_s - self.hold_since_s >= self.hold_for_s)
+            or (
+                self.past_first_hold_s is not None
+                and self.first_hold_s is not None
+                and now_s - self.first_hold_s >= self.past_first_hold_s
+            )
         )
         return Step(
             tuple(out.rates_hz.tolist()),

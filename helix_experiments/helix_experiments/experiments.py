@@ -42,6 +42,7 @@ __all__ = [
     "resolve",
     "resolve_random",
     "run_mission",
+    "run_past_first_hold",
     "run_random",
     "run_rotation",
     "run_setup",
@@ -387,6 +388,45 @@ def run_setup(setup: Setup, duration_s: float | None = None) -> tuple[Trace, dic
         )
     metrics = {"case": case.name, "law": setup.params.law, "mode": setup.params.mode, **metrics}
     return trace, metrics
+
+
+def run_past_first_hold(setup: Setup, seconds: float) -> dict | None:
+    """A resolved mission case flown on for ``seconds`` [s] after its first HOLD (which it
+    must reach within the case's duration; else None): what HOLD holds.
+
+    Returns
+    -------
+    dict
+        Over the frames from the first HOLD on: ``first_hold_s``, ``hold_exits`` (HOLD left
+        for another stage), ``time_in_hold`` (share of the frames in HOLD),
+        ``max_position_error_m`` and ``max_approach_error_deg`` (TRUE errors), and of the
+        frames in HOLD ``hold_laws`` (the law labels, sorted) and ``max_hold_rate_hz``.
+    """
+    case = setup.case
+    if case.kind != "mission":
+        raise ValueError(f"case {case.name!r} is not a mission")
+    goal = Goal(np.array(case.goal_position_m), np.array(case.target_approach))
+    plant = Plant(setup.sim, initial_orientation_xyzw=_start_quaternion(case.start_approach))
+    controller = MissionController(setup.params, goal, past_first_hold_s=seconds)
+    trace = run_closed_loop(plant, controller, case.duration_s + seconds)
+    first = controller.first_hold_s
+    if first is None or first > case.duration_s:
+        return None
+    a = trace.arrays()
+    after = a["time_s"] >= first
+    hold = a["stage"][after] == int(Stage.HOLD)
+    position = np.linalg.norm(a["position_m"][after] - np.asarray(case.goal_position_m), axis=1)
+    in_hold = after.copy()
+    in_hold[after] = hold
+    return {
+        "first_hold_s": _round(first),
+        "hold_exits": int(np.sum(hold[:-1] & ~hold[1:])),
+        "time_in_hold": _round(float(np.mean(hold))),
+        "max_position_error_m": _round(float(position.max())),
+        "max_approach_error_deg": _round(float(np.degrees(a["approach_error_rad"][after]).max())),
+        "hold_laws": sorted({law for law, held in zip(trace.law, in_hold) if held}),
+        "max_hold_rate_hz": _round(float(np.abs(a["rates_hz"][in_hold]).max())),
+    }
 
 
 def random_orientations(count: int, seed: int) -> list[tuple[np.ndarray, np.ndarray]]:
