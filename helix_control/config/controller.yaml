@@ -87,8 +87,10 @@
     steer_integral_time_s: 1.0
     # with the estimator: the SWIM integral takes in only while the heading error is within this (not the turn ALIGN hands over) [rad]; (0, 1.5708]
     steer_integral_gate_rad: 0.03
-    # with the estimator: ORIENT adds the helix rates that cancel this fraction of the estimated body-rate bias about body y and z (0 = off); [0, 1]
+    # with the estimator: ORIENT adds the helix rates that cancel this fraction of the estimated body-rate bias about body y and z, and so does HOLD (hold_bias_sigmas) (0 = off); [0, 1]
     bias_feedforward: 1.0
+    # with the estimator: HOLD turns the helices to cancel bias_feedforward of the estimated body-rate bias about body y and z (a steady turn: a disturbance) while its size there exceeds this many std of its estimate; below, HOLD's rates are zero; [0, 100]
+    hold_bias_sigmas: 4.0
     # with the estimator: gains are scaled so that the fastest loop rate x the pose period stays within this (2 = the stability bound of the sampled loop; docs/control.md); (0, 2]
     schedule_sample_product: 1.0
     # with the estimator: ... and loop rate x prediction error x latency within this; (0, 10]

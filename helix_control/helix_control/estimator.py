@@ -318,6 +318,11 @@ class PoseEstimator:
         return self._omega_bias
 
     @property
+    def omega_bias_std_radps(self) -> float:
+        """Std of each component of :attr:`omega_bias_radps` [rad/s] (the filter's own)."""
+        return math.sqrt(self._angle_filter.p_bb)
+
+    @property
     def bias_settle_ratio(self) -> float:
         """Std of the estimated angular-velocity bias over the std the same frames would leave
         with still helices [-]: 1 once the filter has forgotten the last turn's model error,

@@ -68,13 +68,21 @@ def saturate_about(common_hz: float, deviation_hz, omega_max_hz: float) -> np.nd
 
 
 def bias_cancelling_rates(
-    rates_hz, omega_bias_radps, plant, fraction: float, omega_max_hz: float
+    rates_hz,
+    omega_bias_radps,
+    plant,
+    fraction: float,
+    omega_max_hz: float,
+    efficiency=(1.0, 1.0, 1.0),
 ) -> np.ndarray:
-    """``rates_hz`` [Hz] plus the zero-sum helix rates whose nominal body turn (eqs 22-23)
-    cancels ``fraction`` of the body angular-velocity bias ``omega_bias_radps`` [rad/s] about
-    body y and z (the roll about x is left); the rate sum is kept and the deviation from it
+    """``rates_hz`` [Hz] plus the zero-sum helix rates whose body turn (eqs 22-23) cancels
+    ``fraction`` of the body angular-velocity bias ``omega_bias_radps`` [rad/s] about body y
+    and z (the roll about x is left), each helix's share divided by its thrust
+    ``efficiency`` (actual / nominal; 1 = the nominal model) so that the turn and the zero
+    net thrust hold for the actual helices; the rate sum is kept and the deviation from it
     scaled down if the limit needs it (:func:`saturate_about`)."""
     w1, w2, w3 = map(float, rates_hz)
+    e1, e2, e3 = map(float, efficiency)
     _, bias_y, bias_z = omega_bias_radps
     pitch_hz = -fraction * bias_y / plant.c3  # 2 d1 - d2 - d3
     yaw_hz = -fraction * bias_z / (plant.yaw_sign * plant.c4)  # d2 - d3
@@ -82,7 +90,9 @@ def bias_cancelling_rates(
     d1 = pitch_hz / 3.0
     d2, d3 = (yaw_hz - d1) / 2.0, (-yaw_hz - d1) / 2.0
     return saturate_about(
-        common, (w1 - common + d1, w2 - common + d2, w3 - common + d3), omega_max_hz
+        common,
+        (w1 - common + d1 / e1, w2 - common + d2 / e2, w3 - common + d3 / e3),
+        omega_max_hz,
     )
 
 

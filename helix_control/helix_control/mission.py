@@ -173,6 +173,7 @@ class MissionParams:
     steer_integral_time_s: float = 1.0
     steer_integral_gate_rad: float = 0.03
     bias_feedforward: float = 1.0
+    hold_bias_sigmas: float = 4.0
     schedule_sample_product: float = 1.0
     schedule_latency_product: float = 0.5
     schedule_gap_periods: float = 2.0
@@ -448,8 +449,18 @@ MISSION_PARAMETERS: tuple[ParamSpec, ...] = (
         "bias_feedforward",
         "",
         "with the estimator: ORIENT adds the helix rates that cancel this fraction of the "
-        "estimated body-rate bias about body y and z (0 = off)",
+        "estimated body-rate bias about body y and z, and so does HOLD (hold_bias_sigmas) "
+        "(0 = off)",
         bounds=(0.0, 1.0),
+        low_inclusive=True,
+    ),
+    _spec(
+        "hold_bias_sigmas",
+        "",
+        "with the estimator: HOLD turns the helices to cancel bias_feedforward of the "
+        "estimated body-rate bias about body y and z (a steady turn: a disturbance) while its "
+        "size there exceeds this many std of its estimate; below, HOLD's rates are zero",
+        bounds=(0.0, 100.0),
         low_inclusive=True,
     ),
     _spec(
@@ -548,7 +559,8 @@ class MissionOutput(NamedTuple):
         Commanded helix rates [Hz].
     stage : Stage
     law : str
-        ``"p"``, ``"pi"``, ``"fuzzy_pi"``, ``"swim"`` or ``"none"``.
+        ``"p"``, ``"pi"``, ``"fuzzy_pi"``, ``"swim"``, ``"bias"`` (HOLD cancelling a steady
+        turn) or ``"none"``.
     mode : str
     heading_error_rad : float
         Angle from body +X to the current target direction (goal direction in ALIGN/SWIM,
@@ -699,6 +711,10 @@ def scaled_gains(
     )
 
 
+#: HOLD's bias cancel takes an estimated helix efficiency below this (a helix that barely
+#: thrusts, a filter gone astray) at this: it then asks at most 5x the nominal rates.
+_LEAST_EFFICIENCY = 0.2
+
 #: The schedule rebuilds the laws only when its factor moves by more than this (relative).
 _SCHEDULE_STEP = 0.05
 
@@ -734,7 +750,7 @@ class Mission:
         self._steer_integral = (0.0, 0.0, 0.0)
         self._hold_checks_passed = 0
         # HOLD with the estimator: the mean of the measured body +X axes of the frames taken
-        # since its zero rates act (the robot is still there): (x, y, z, frame count).
+        # since its rates act (the robot is still there): (x, y, z, frame count).
         self._hold_from_s = math.inf
         self._still_axes = (0.0, 0.0, 0.0, 0)
 
@@ -1000,7 +1016,7 @@ class Mission:
 
     def _still_approach_beyond(self, angle_tolerance_rad: float) -> bool:
         """With the estimator, in HOLD: is the approach beyond ``angle_tolerance_rad`` by the
-        mean of the measured body +X axes of the frames taken since HOLD's zero rates act
+        mean of the measured body +X axes of the frames taken since HOLD's rates act
         (:meth:`_add_still_axis`), with ``hold_exit_sigmas`` of that mean's std
         (``estimator_angle_noise_rad / sqrt N`` per axis, N at most ``hold_average_frames``)
         to spare? The robot is still in HOLD, so the mean converges on where it points: an
@@ -1023,6 +1039,46 @@ class Mission:
         )
         margin = params.hold_exit_sigmas * math.sqrt(2.0) * std_rad
         return error_rad - margin > angle_tolerance_rad
+
+    def _bias_significant(self, estimator: PoseEstimator) -> bool:
+        """Is the estimated body-rate bias about body y and z beyond ``hold_bias_sigmas`` of
+        its std (a steady turn worth cancelling in HOLD, not the filter's noise)?"""
+        params = self._params
+        if params.bias_feedforward <= 0.0:
+            return False
+        _, bias_y, bias_z = estimator.omega_bias_radps
+        threshold = params.hold_bias_sigmas * estimator.omega_bias_std_radps
+        return bias_y * bias_y + bias_z * bias_z > threshold * threshold
+
+    def _turning_in_place(
+        self,
+        rates,
+        delta: tuple,
+        x_axis: tuple,
+        estimator: PoseEstimator,
+        efficiency: tuple = (1.0, 1.0, 1.0),
+    ):
+        """``rates`` (summing to zero) with the position held along body +X and the estimated
+        body-rate bias cancelled (``hold_gain_hz_per_m``, ``bias_feedforward``; 0 = off).
+        A weak helix makes a "pure" rotation swim: the common rate cancels it, and the
+        zero-sum rates are scaled down only if the limit needs it. The settle must not wait
+        for a law's integral to learn a steady turn that the estimator has already measured.
+        ``efficiency``: the helices' thrust efficiencies the cancel is divided by (each taken
+        at least :data:`_LEAST_EFFICIENCY`)."""
+        params = self._loop_params
+        if params.hold_gain_hz_per_m > 0.0:
+            along = delta[0] * x_axis[0] + delta[1] * x_axis[1] + delta[2] * x_axis[2]
+            rates = saturate_about(params.hold_gain_hz_per_m * along, rates, params.omega_max_hz)
+        if params.bias_feedforward > 0.0:
+            rates = bias_cancelling_rates(
+                rates,
+                estimator.omega_bias_radps,
+                self._plant,
+                params.bias_feedforward,
+                params.omega_max_hz,
+                tuple(max(e, _LEAST_EFFICIENCY) for e in efficiency),
+            )
+        return rates
 
     def _steer_with_integral(
         self, errors: tuple, heading_rad: float, dt_s: float, params: MissionParams
@@ -1068,8 +1124,18 @@ class Mission:
                 ):
                     self._enter(_ORIENT)
                     continue
+                if estimator is not None and self._bias_significant(estimator):
+                    # Stay still against a steady turn (a disturbance), as HOLD's mean of
+                    # frames assumes. No law in HOLD absorbs a thrust mismatch, so the
+                    # helices' estimated efficiencies go into the rates.
+                    rates = self._turning_in_place(
+                        (0.0, 0.0, 0.0), delta, x_axis, estimator, estimator.efficiency
+                    )
+                    law = "bias"
+                else:
+                    rates, law = (0.0, 0.0, 0.0), "none"
                 return self._output(
-                    (0.0, 0.0, 0.0), "none", approach_error, distance, (0.0, 0.0, 0.0), (0.0, 0.0)
+                    rates, law, approach_error, distance, (0.0, 0.0, 0.0), (0.0, 0.0)
                 )
             if stage == _ORIENT:
                 if approach_error <= angle_tolerance_rad and self._approach_seen_within(
@@ -1084,24 +1150,7 @@ class Mission:
                 errors = helix_errors_unchecked(axes, approach)
                 rates = self._law.update(errors, dt_s)
                 if estimator is not None:
-                    if params.hold_gain_hz_per_m > 0.0:
-                        # Hold the position along body +X while turning: a weak helix makes a
-                        # "pure" rotation swim; the common rate cancels it (the law's rates
-                        # keep their zero sum, scaled down only if the limit needs it).
-                        along = delta[0] * x_axis[0] + delta[1] * x_axis[1] + delta[2] * x_axis[2]
-                        rates = saturate_about(
-                            params.hold_gain_hz_per_m * along, rates, params.omega_max_hz
-                        )
-                    if params.bias_feedforward > 0.0:
-                        # The settle must not wait for the law's integral to learn a steady
-                        # turn that the estimator has already measured.
-                        rates = bias_cancelling_rates(
-                            rates,
-                            estimator.omega_bias_radps,
-                            self._plant,
-                            params.bias_feedforward,
-                            params.omega_max_hz,
-                        )
+                    rates = self._turning_in_place(rates, delta, x_axis, estimator)
                 return self._output(
                     rates, self._law.active, approach_error, distance, errors, self._law.gains
                 )

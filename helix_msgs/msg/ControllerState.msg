@@ -14,7 +14,8 @@ uint8 stage
 # Name of the stage: "IDLE", "ALIGN", "SWIM", "ORIENT", "HOLD" or "FAULT".
 string stage_name
 
-# Control law in use at this step: "p", "pi", "fuzzy_pi", "swim" (equal rates), "none".
+# Control law in use at this step: "p", "pi", "fuzzy_pi", "swim" (equal rates), "bias" (HOLD
+# turning the helices against a steady turn the estimator measured), "none".
 string law
 # Mission mode: "paper" or "steer".
 string mission_mode

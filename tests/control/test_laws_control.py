@@ -214,6 +214,20 @@ def test_bias_cancelling_rates_turn_the_bias_away_and_keep_the_sum(rates):
     assert hy == pytest.approx(wy - 0.5 * bias[1])
 
 
+def test_bias_cancelling_rates_cancel_the_bias_on_the_actual_helices():
+    """With the helices' efficiencies given, the rates the actual helices make (efficiency x
+    rate) turn the bias away and have zero net thrust; the nominal cancel on those helices
+    leaves part of the bias."""
+    plant, bias, efficiency = PlantParams(), (0.0, 0.05, -0.02), (0.8, 1.1, 0.9)
+    out = bias_cancelling_rates((0.0, 0.0, 0.0), bias, plant, 1.0, 50.0, efficiency)
+    (vx, _, _), (_, oy, oz) = body_twist_floats(*(e * w for e, w in zip(efficiency, out)), plant)
+    assert (oy, oz) == pytest.approx((-bias[1], -bias[2]))
+    assert vx == pytest.approx(0.0, abs=1e-15)
+    nominal = bias_cancelling_rates((0.0, 0.0, 0.0), bias, plant, 1.0, 50.0)
+    _, (_, ny, _) = body_twist_floats(*(e * w for e, w in zip(efficiency, nominal)), plant)
+    assert ny != pytest.approx(-bias[1], rel=0.05)  # 9 % of it left
+
+
 def test_bias_cancelling_rates_respect_the_limit():
     out = bias_cancelling_rates((50.0, 50.0, 50.0), (0.0, 0.5, 0.0), PlantParams(), 1.0, 50.0)
     assert max(np.abs(out)) <= 50.0 + 1e-9

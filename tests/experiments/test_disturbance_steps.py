@@ -3,12 +3,14 @@ perfect sensor (docs/control.md): SWIM's steering integral keeps the heading on 
 under the robustness map's 0.05 rad/s pitch disturbance, ORIENT's bias feedforward settles
 without waiting for the fuzzy-PI's integral to learn that turn, zeroing that integral at its
 error's first crossing ends the overshoot's creep at 30 Hz and 100 ms, and SWIM's stop
-scheduled for a gap of two frames does not carry the robot past the goal."""
+scheduled for a gap of two frames does not carry the robot past the goal, and HOLD stays
+still against the disturbance."""
 
 import numpy as np
+import pytest
 
 from helix_control.mission import Stage
-from helix_experiments.experiments import resolve, run_setup
+from helix_experiments.experiments import resolve, run_past_first_hold, run_setup
 
 DISTURBED = {"thrust_efficiency": "0.8,0.8,0.8", "disturbance_omega_radps": "0,0.05,0"}
 
@@ -88,3 +90,45 @@ def test_the_swim_stop_does_not_overshoot_when_frames_bunch():
     assert _realignments(trace) == 0
     assert metrics["converged"] and metrics["total_time_s"] <= 16.0
     assert metrics["final_heading_error_deg"] <= 0.1
+
+
+@pytest.mark.parametrize(
+    "overrides",
+    [
+        {"disturbance_omega_radps": "0,0.05,0"},
+        {**DISTURBED, "pose_rate_hz": 30, "latency_s": 0.05, "latency_jitter_s": 0.01},
+    ],
+    ids=["100Hz", "30Hz-50ms-efficiency0.8"],
+)
+def test_hold_stays_still_against_a_steady_disturbance(overrides):
+    """20 s past the first HOLD under the map's 0.05 rad/s pitch disturbance: HOLD cancels
+    the turn the estimator measured (divided by the estimated efficiencies) and holds the
+    position along body +X, so it is not left and the TRUE errors stay within 0.1 deg and
+    10 um. With zero rates in HOLD (``hold_bias_sigmas`` out of reach) the robot turns away
+    at 0.05 rad/s until the mean of HOLD's frames sees it, and HOLD cycles (2026-12-21:
+    95 exits and 0.31 deg at 100 Hz, 30 exits and 1.12 deg at 30 Hz; with the cancel 0.031
+    and 0.025 deg)."""
+    held = run_past_first_hold(resolve("fig6", overrides=overrides), 20.0)
+    assert held is not None and held["hold_exits"] == 0
+    assert held["max_approach_error_deg"] <= 0.1 and held["max_position_error_m"] <= 10e-6
+    still = run_past_first_hold(
+        resolve("fig6", overrides={**overrides, "hold_bias_sigmas": 100.0}), 20.0
+    )
+    assert still is not None and still["hold_exits"] >= 10
+    assert still["max_approach_error_deg"] > 0.2
+
+
+def test_hold_keeps_its_rates_at_zero_without_a_disturbance():
+    """Behind 30 Hz frames with 2 um / 2 mrad of noise and no disturbance, the estimated
+    bias is the filter's noise, within the shipped ``hold_bias_sigmas`` (4) of its std, so
+    for 10 s past the first HOLD its rates stay exactly zero and the robot still; with the
+    threshold at 0 HOLD turns the helices against that noise instead."""
+    camera = {"pose_rate_hz": 30, "position_noise_m": 2e-6, "angle_noise_rad": 2e-3}
+    shipped = run_past_first_hold(resolve("fig6", overrides=camera), 10.0)
+    assert shipped is not None
+    assert shipped["hold_laws"] == ["none"] and shipped["max_hold_rate_hz"] == 0.0
+    always = run_past_first_hold(
+        resolve("fig6", overrides={**camera, "hold_bias_sigmas": 0.0}), 10.0
+    )
+    assert always is not None
+    assert "bias" in always["hold_laws"] and always["max_hold_rate_hz"] > 0.01
