@@ -711,7 +711,7 @@ def scaled_gains(
     )
 
 
-#: HOLD's bias cancel takes an estimated helix efficiency below this (a helix that barely
+#: The bias cancel takes an estimated helix efficiency below this (a helix that barely
 #: thrusts, a filter gone astray) at this: it then asks at most 5x the nominal rates.
 _LEAST_EFFICIENCY = 0.2
 
@@ -1050,21 +1050,14 @@ class Mission:
         threshold = params.hold_bias_sigmas * estimator.omega_bias_std_radps
         return bias_y * bias_y + bias_z * bias_z > threshold * threshold
 
-    def _turning_in_place(
-        self,
-        rates,
-        delta: tuple,
-        x_axis: tuple,
-        estimator: PoseEstimator,
-        efficiency: tuple = (1.0, 1.0, 1.0),
-    ):
+    def _turning_in_place(self, rates, delta: tuple, x_axis: tuple, estimator: PoseEstimator):
         """``rates`` (summing to zero) with the position held along body +X and the estimated
         body-rate bias cancelled (``hold_gain_hz_per_m``, ``bias_feedforward``; 0 = off).
         A weak helix makes a "pure" rotation swim: the common rate cancels it, and the
         zero-sum rates are scaled down only if the limit needs it. The settle must not wait
         for a law's integral to learn a steady turn that the estimator has already measured.
-        ``efficiency``: the helices' thrust efficiencies the cancel is divided by (each taken
-        at least :data:`_LEAST_EFFICIENCY`)."""
+        The cancel is divided by the estimated helix efficiencies (each taken at least
+        :data:`_LEAST_EFFICIENCY`), so that the actual helices make it."""
         params = self._loop_params
         if params.hold_gain_hz_per_m > 0.0:
             along = delta[0] * x_axis[0] + delta[1] * x_axis[1] + delta[2] * x_axis[2]
@@ -1076,7 +1069,7 @@ class Mission:
                 self._plant,
                 params.bias_feedforward,
                 params.omega_max_hz,
-                tuple(max(e, _LEAST_EFFICIENCY) for e in efficiency),
+                tuple(max(e, _LEAST_EFFICIENCY) for e in estimator.efficiency),
             )
         return rates
 
@@ -1126,11 +1119,8 @@ class Mission:
                     continue
                 if estimator is not None and self._bias_significant(estimator):
                     # Stay still against a steady turn (a disturbance), as HOLD's mean of
-                    # frames assumes. No law in HOLD absorbs a thrust mismatch, so the
-                    # helices' estimated efficiencies go into the rates.
-                    rates = self._turning_in_place(
-                        (0.0, 0.0, 0.0), delta, x_axis, estimator, estimator.efficiency
-                    )
+                    # frames assumes.
+                    rates = self._turning_in_place((0.0, 0.0, 0.0), delta, x_axis, estimator)
                     law = "bias"
                 else:
                     rates, law = (0.0, 0.0, 0.0), "none"

@@ -44,7 +44,7 @@ def test_the_bias_feedforward_settles_orient_at_30_hz():
     _, metrics_off = _run(pose_rate_hz=30, bias_feedforward=0.0)
     orient_s, orient_off_s = (m["stage_times_s"]["ORIENT"] for m in (metrics, metrics_off))
     # Without it the approach creeps longer just outside 0.05 deg while the law's integral
-    # builds up against the disturbance (3.6 s against 3.17 s).
+    # builds up against the disturbance (3.6 s against 3.03 s).
     assert orient_off_s > 3.45
     assert orient_s < 3.3
     assert metrics["converged"] and metrics["final_heading_error_deg"] <= 0.1
@@ -74,7 +74,7 @@ def test_the_swim_stop_does_not_overshoot_when_frames_bunch():
     """30 Hz, 100 ms +-20 ms, efficiency 0.8, seed 3 (docs/control.md): frames held back to
     keep their order arrive 27-64 ms apart; with the stop dead-beat on the mean period
     (``schedule_gap_periods=1``) a 64 ms gap carries the robot 12 um past the goal, and SWIM
-    hands over to ALIGN twice (17.06 s in all); scheduled for two periods, it stops."""
+    hands over to ALIGN twice (17.12 s in all); scheduled for two periods, it stops."""
     sensor = {
         "pose_rate_hz": 30,
         "latency_s": 0.1,
@@ -106,8 +106,8 @@ def test_hold_stays_still_against_a_steady_disturbance(overrides):
     position along body +X, so it is not left and the TRUE errors stay within 0.1 deg and
     10 um. With zero rates in HOLD (``hold_bias_sigmas`` out of reach) the robot turns away
     at 0.05 rad/s until the mean of HOLD's frames sees it, and HOLD cycles (2026-12-21:
-    95 exits and 0.31 deg at 100 Hz, 30 exits and 1.12 deg at 30 Hz; with the cancel 0.031
-    and 0.025 deg)."""
+    95 exits and 0.31 deg at 100 Hz, 30 exits and 1.09 deg at 30 Hz; with the cancel 0.031
+    and 0.014 deg)."""
     held = run_past_first_hold(resolve("fig6", overrides=overrides), 20.0)
     assert held is not None and held["hold_exits"] == 0
     assert held["max_approach_error_deg"] <= 0.1 and held["max_position_error_m"] <= 10e-6
