@@ -1063,13 +1063,18 @@ class Mission:
             along = delta[0] * x_axis[0] + delta[1] * x_axis[1] + delta[2] * x_axis[2]
             rates = saturate_about(params.hold_gain_hz_per_m * along, rates, params.omega_max_hz)
         if params.bias_feedforward > 0.0:
+            e1, e2, e3 = estimator.efficiency
             rates = bias_cancelling_rates(
                 rates,
                 estimator.omega_bias_radps,
                 self._plant,
                 params.bias_feedforward,
                 params.omega_max_hz,
-                tuple(max(e, _LEAST_EFFICIENCY) for e in estimator.efficiency),
+                (
+                    max(e1, _LEAST_EFFICIENCY),
+                    max(e2, _LEAST_EFFICIENCY),
+                    max(e3, _LEAST_EFFICIENCY),
+                ),
             )
         return rates
 

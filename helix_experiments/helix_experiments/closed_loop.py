@@ -94,7 +94,7 @@ class MissionController:
     """The staged mission (:class:`helix_control.mission.Mission`) toward ``goal``; done at
     FAULT, or once HOLD has lasted ``hold_for_s`` [s] (0: at the first HOLD), or, with
     ``past_first_hold_s`` [s] set, that long after the first HOLD began whatever the stages
-    did since (``hold_for_s`` is then not used)."""
+    did since."""
 
     def __init__(
         self,
@@ -107,7 +107,7 @@ class MissionController:
         self.mission = Mission(params, plant)
         self.mission.set_goal(goal)
         self.target = tuple(goal.approach.tolist())
-        self.hold_for_s = math.inf if past_first_hold_s is not None else float(hold_for_s)
+        self.hold_for_s = float(hold_for_s)
         self.past_first_hold_s = past_first_hold_s
         self.hold_since_s: float | None = None
         self.first_hold_s: float | None = None

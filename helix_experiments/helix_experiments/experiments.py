@@ -407,17 +407,18 @@ def run_past_first_hold(setup: Setup, seconds: float) -> dict | None:
         raise ValueError(f"case {case.name!r} is not a mission")
     goal = Goal(np.array(case.goal_position_m), np.array(case.target_approach))
     plant = Plant(setup.sim, initial_orientation_xyzw=_start_quaternion(case.start_approach))
-    controller = MissionController(setup.params, goal, past_first_hold_s=seconds)
+    controller = MissionController(
+        setup.params, goal, hold_for_s=math.inf, past_first_hold_s=seconds
+    )
     trace = run_closed_loop(plant, controller, case.duration_s + seconds)
     first = controller.first_hold_s
     if first is None or first > case.duration_s:
         return None
     a = trace.arrays()
     after = a["time_s"] >= first
-    hold = a["stage"][after] == int(Stage.HOLD)
+    in_hold = after & (a["stage"] == int(Stage.HOLD))
+    hold = in_hold[after]
     position = np.linalg.norm(a["position_m"][after] - np.asarray(case.goal_position_m), axis=1)
-    in_hold = after.copy()
-    in_hold[after] = hold
     return {
         "first_hold_s": _round(first),
         "hold_exits": int(np.sum(hold[:-1] & ~hold[1:])),
