@@ -1,9 +1,10 @@
 """Shared pytest fixtures: an isolated rclpy context and DDS domain per test.
 
-Every ROS test gets its own ``rclpy.Context`` initialised on its own domain id, and child
-processes get the same domain through ``ros_env``; discovery is always localhost-only, so
-test runs on one machine never hear each other or the network. Waiting is by condition
-(``spin_until``), never by sleeping.
+Every ROS test gets its own ``rclpy.Context`` initialised on a domain id that no other test,
+worker or pytest run on this machine holds meanwhile (``support.domains``: a lock file per
+id), and child processes get the same domain through ``ros_env``; discovery is always
+localhost-only, so test runs on one machine never hear each other or the network. Waiting is
+by condition (``spin_until``), never by sleeping.
 """
 
 from __future__ import annotations
@@ -13,19 +14,22 @@ import os
 
 import pytest
 
+from support.domains import TEST_DOMAINS, reserved_domains
 from support.ros import ros_available_reason, spin_until  # noqa: F401  (re-exported helper)
 
 os.environ["ROS_AUTOMATIC_DISCOVERY_RANGE"] = "LOCALHOST"
 
-# Domain ids 1..100 (0 is everyone's default). Spread by PID so parallel pytest runs on one
-# machine start at different places, then step per test.
-_domain_ids = itertools.count(os.getpid() * 7)
+# Where each test starts looking for a free id: spread by pid, then one step per test, so a
+# domain a test just left (whose processes may still be ending) is not the next one taken.
+_search_starts = itertools.count(os.getpid() * 7)
 
 
 @pytest.fixture
-def ros_domain_id() -> int:
-    """A DDS domain id of this test's own."""
-    return 1 + next(_domain_ids) % 100
+def ros_domain_id():
+    """A DDS domain id of this test's own (1..100; 0 is everyone's default), held until the
+    test ends."""
+    with reserved_domains(1, domains=TEST_DOMAINS, start=next(_search_starts)) as [domain]:
+        yield domain
 
 
 @pytest.fixture

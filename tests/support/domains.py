@@ -1,11 +1,12 @@
-"""DDS domains reserved across every process on this machine, for the graph tests that run
-many graphs or long ones (the signal trials, the Fig. 6 graph runs).
+"""DDS domains reserved across every process on this machine: a lock file each, so no two
+holders share one, whichever pytest run, worker or checkout they belong to.
 
-``conftest.py`` spreads tests over domains 1..100 by pid, which every pytest run of every
-checkout on the machine shares: on a busy machine two runs can meet in one domain, and a
-stranger's simulator then feeds our controller (seen once: a pose stamped 0 s in the middle of
-a Fig. 6 run, 'pose stamp out of order'). These domains, 201..232 (away from those and from
-the main job's 101..200), are taken with a lock file each, so no two holders share one.
+Two ranges, away from the main job's 101..200: every ROS test's own domain
+(``conftest.ros_domain_id``, :data:`TEST_DOMAINS`, held for the test) and the domains of the
+graph tests that run many graphs or long ones (the signal trials, the Fig. 6 graph runs,
+:data:`PRIVATE_DOMAINS`). Before the locks, tests were spread over 1..100 by pid, and two runs
+on a busy machine once met in one domain: a stranger's simulator fed our controller (a pose
+stamped 0 s in the middle of a Fig. 6 run, 'pose stamp out of order').
 """
 
 from __future__ import annotations
@@ -17,6 +18,7 @@ import tempfile
 import time
 from pathlib import Path
 
+TEST_DOMAINS = range(1, 101)
 PRIVATE_DOMAINS = range(201, 233)  # 232 is the highest id the default port mapping allows
 _LOCK_DIR = Path(tempfile.gettempdir())
 
@@ -32,13 +34,17 @@ def _try_lock(domain: int):
 
 
 @contextlib.contextmanager
-def reserved_domains(count: int, timeout_s: float = 300.0):
-    """Yield ``count`` domain ids no other holder on this machine has; released on exit."""
+def reserved_domains(
+    count: int, timeout_s: float = 300.0, domains: range = PRIVATE_DOMAINS, start: int = 0
+):
+    """Yield ``count`` ids of ``domains`` that no other holder on this machine has, tried from
+    position ``start`` on (cyclically); released on exit."""
     held: dict[int, object] = {}
     deadline = time.monotonic() + timeout_s
+    order = [domains[(start + k) % len(domains)] for k in range(len(domains))]
     try:
         while len(held) < count:
-            for domain in PRIVATE_DOMAINS:
+            for domain in order:
                 if len(held) == count:
                     break
                 if domain not in held:
@@ -47,7 +53,7 @@ def reserved_domains(count: int, timeout_s: float = 300.0):
                         held[domain] = handle
             if len(held) < count:
                 if time.monotonic() > deadline:
-                    raise TimeoutError(f"no {count} free DDS domains in {PRIVATE_DOMAINS}")
+                    raise TimeoutError(f"no {count} free DDS domains in {domains}")
                 time.sleep(0.5)  # others hold them: wait for a release (bounded above)
         yield sorted(held)
     finally:
