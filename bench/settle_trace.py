@@ -96,7 +96,7 @@ def print_bound() -> None:
         cells, frame = [], 0
         for settle_s in (0.5, 1.0, 3.0):
             while frame < round(settle_s * rate_hz):
-                angle.predict(dt_s, 0.0)
+                angle.predict(dt_s, 0.0, params.still_bias_fraction)  # still helices
                 k_error, k_bias = angle.update()
                 correct = np.array([[1.0 - k_error, 0.0], [-k_bias, 1.0]])
                 gains = np.array([[k_error], [k_bias]])

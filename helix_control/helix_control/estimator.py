@@ -22,6 +22,10 @@ present, exact pose. :class:`PoseEstimator` closes that gap:
   model is isotropic), so the update costs a few float operations. The prediction's variance
   grows with process noise and with ``model_uncertainty`` times the commanded motion over the
   interval (thrust mismatch): a fast turn trusts the camera, a still robot averages frames.
+  The angular-velocity bias's random walk follows the helices too: full while they turn
+  (what the efficiencies do not explain of their motion changes with it), a tenth of its
+  variance with still helices (then the bias is the disturbance alone), in proportion to
+  their activity in between.
 - An innovation far beyond what the noise and model explain (a push, a reset of the pose, a
   teleport in a test) restarts the filter at that measurement.
 - Frames with a stamp at or before the newest one already used (out of order, repeated) are
@@ -78,7 +82,16 @@ class EstimatorParams:
     bias_process_mps2 : float
         Random walk of the velocity bias [m/s/sqrt(s)] (>= 0).
     bias_process_radps2 : float
-        Random walk of the angular-velocity bias [rad/s/sqrt(s)] (>= 0).
+        Random walk of the angular-velocity bias while the helices turn [rad/s/sqrt(s)]
+        (>= 0): the bias takes in what the estimated efficiencies do not explain of their
+        motion, which changes with it.
+    still_bias_fraction : float
+        Share of that random walk's variance left with still helices [-] (0..1): then the
+        bias is the disturbance alone, which changes slowly. In between, the variance grows
+        in proportion to the helices' activity ``sum |w_i|``, up to the full one at
+        ``bias_full_activity_hz``.
+    bias_full_activity_hz : float
+        Helix activity ``sum |w_i|`` from which the full random walk applies [Hz] (> 0).
     latency_s : float
         Fixed latency [s] used for the reported figure and when no ``now_s`` is given;
         0 = measure it from the stamps.
@@ -97,6 +110,8 @@ class EstimatorParams:
     angle_process_radps: float = 2.0e-4
     bias_process_mps2: float = 2.0e-7
     bias_process_radps2: float = 2.0e-3
+    still_bias_fraction: float = 0.1
+    bias_full_activity_hz: float = 10.0
     latency_s: float = 0.0
     pose_rate_hz: float = 0.0
     efficiency_std: float = 0.3
@@ -119,12 +134,13 @@ class _AxisFilter:
         """Covariance of a state just set from one measurement."""
         self.p_ee, self.p_eb, self.p_bb = self.r2, 0.0, self.bias_variance
 
-    def predict(self, dt_s: float, model_variance: float) -> float:
-        """Propagate the covariance over ``dt_s``; the innovation variance per axis."""
+    def predict(self, dt_s: float, model_variance: float, bias_share: float = 1.0) -> float:
+        """Propagate the covariance over ``dt_s`` (the bias random walk's variance times
+        ``bias_share``); the innovation variance per axis."""
         self.p_ee += 2.0 * dt_s * self.p_eb + dt_s * dt_s * self.p_bb
         self.p_ee += self.q_e * dt_s + model_variance
         self.p_eb += dt_s * self.p_bb
-        self.p_bb += self.q_b * dt_s
+        self.p_bb += self.q_b * dt_s * bias_share
         return self.p_ee + self.r2
 
     def update(self) -> tuple[float, float]:
@@ -488,8 +504,9 @@ class PoseEstimator:
         unexplained_m = params.model_uncertainty * plant.c1_m_per_s_per_hz * activity
         unexplained_rad = params.model_uncertainty * 2.0 * plant.c3 * activity
         s_position = self._position_filter.predict(dt, unexplained_m * unexplained_m)
-        s_angle = self._angle_filter.predict(dt, unexplained_rad * unexplained_rad)
-        s_still_angle = self._still_angle_filter.predict(dt, 0.0)
+        bias_share = self._bias_share(dt, activity)
+        s_angle = self._angle_filter.predict(dt, unexplained_rad * unexplained_rad, bias_share)
+        s_still_angle = self._still_angle_filter.predict(dt, 0.0, bias_share)
         mx, my, mz = measured_position
         ex, ey, ez = mx - position[0], my - position[1], mz - position[2]
         rx, ry, rz = _rotation_residual(orientation, measured_orientation)
@@ -544,6 +561,17 @@ class PoseEstimator:
         self._velocity_bias = (bvx + k_v * ex, bvy + k_v * ey, bvz + k_v * ez)
         box, boy, boz = self._omega_bias
         self._omega_bias = (box + k_w * rx, boy + k_w * ry, boz + k_w * rz)
+
+    def _bias_share(self, dt_s: float, activity: float) -> float:
+        """Share of the angular-velocity bias's random-walk variance over an interval of
+        ``dt_s`` [s] in which the helices made ``activity`` [Hz s] (``sum |w_i| dt``): from
+        ``still_bias_fraction`` with still helices up to 1 at ``bias_full_activity_hz``."""
+        if dt_s <= 0.0:
+            return 1.0
+        params = self._params
+        still = params.still_bias_fraction
+        turning = min(1.0, activity / (params.bias_full_activity_hz * dt_s))
+        return still + (1.0 - still) * turning
 
     def _restart(self, position: tuple, orientation: tuple) -> None:
         """Set the state to a measurement, biases zero (the efficiencies are kept: they are a

@@ -100,11 +100,12 @@ def test_a_constant_disturbance_is_learned_as_a_bias():
 def test_the_bias_settle_ratio_is_one_when_still_and_decays_after_a_fast_turn():
     """Perfect 30 Hz frames: 1 s of a 50 Hz turn inflates the bias std (the model's
     uncertainty times that motion) past the mission's ``hold_settle_factor``; with still
-    helices it is back at 1 within 2 s."""
+    helices it is back at 1 within 2.5 s (2 s while the bias wandered in full with still
+    helices too: the smaller walk forgets the turn more slowly)."""
     plant = Plant(config_from_overrides({}))
     estimator = PoseEstimator(PlantParams())
     ratios = []
-    for k in range(120):
+    for k in range(135):
         rates = (50.0, -25.0, -25.0) if 30 <= k < 60 else (0.0, 0.0, 0.0)
         estimator.update(plant.time_s, *_pose(plant))
         estimator.command(plant.time_s, rates)
@@ -114,6 +115,32 @@ def test_the_bias_settle_ratio_is_one_when_still_and_decays_after_a_fast_turn():
     assert ratios[60] > 1.5 > MissionParams().hold_settle_factor
     assert ratios[-1] < 1.05
     assert all(r >= 1.0 - 1e-12 for r in ratios)
+
+
+@pytest.mark.parametrize("rates_hz", [(0.0, 0.0, 0.0), (10.0, -5.0, -5.0)])
+def test_the_bias_wanders_less_with_still_helices_only(rates_hz):
+    """3 s of noisy 30 Hz frames of a robot under ``rates_hz``: with still helices the
+    shipped filter's bias std ends below that of one whose bias wanders in full at any
+    activity; with the helices at ``bias_full_activity_hz`` (here 20 Hz) the two agree."""
+    shipped = EstimatorParams()
+    full = EstimatorParams(still_bias_fraction=1.0)
+    assert shipped.still_bias_fraction < 1.0
+    assert sum(map(abs, rates_hz)) in (0.0, 2.0 * shipped.bias_full_activity_hz)
+    camera = {"pose_rate_hz": 30.0, "angle_noise_rad": 2e-3, "position_noise_m": 2e-6}
+    plant = Plant(config_from_overrides(camera))
+    estimators = [PoseEstimator(PlantParams(), shipped), PoseEstimator(PlantParams(), full)]
+    for _ in range(90):
+        frame = plant.measure()
+        for estimator in estimators:
+            estimator.update(frame.stamp_s, frame.position_m, frame.orientation_xyzw)
+            estimator.command(plant.time_s, rates_hz)
+        plant.step(rates_hz, 1.0 / 30.0)
+    assert all(estimator.restarts == 0 for estimator in estimators)
+    still_std, full_std = (estimator.omega_bias_std_radps for estimator in estimators)
+    if any(rates_hz):
+        assert still_std == full_std
+    else:
+        assert still_std < 0.8 * full_std
 
 
 @pytest.mark.parametrize("angle_noise_rad", [0.0, 2e-3])

@@ -44,9 +44,11 @@ def test_the_bias_feedforward_settles_orient_at_30_hz():
     _, metrics_off = _run(pose_rate_hz=30, bias_feedforward=0.0)
     orient_s, orient_off_s = (m["stage_times_s"]["ORIENT"] for m in (metrics, metrics_off))
     # Without it the approach creeps longer just outside 0.05 deg while the law's integral
-    # builds up against the disturbance (3.6 s against 3.03 s).
+    # builds up against the disturbance: 3.53 s against 3.40 s since the rate-bias walk
+    # follows the helices (the bias estimate sheds the turn's model error more slowly);
+    # 3.6 s against 3.03 s with the walk in full at all times.
     assert orient_off_s > 3.45
-    assert orient_s < 3.3
+    assert orient_s < orient_off_s - 0.1
     assert metrics["converged"] and metrics["final_heading_error_deg"] <= 0.1
 
 
