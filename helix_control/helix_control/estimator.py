@@ -565,9 +565,8 @@ class PoseEstimator:
     def _bias_share(self, dt_s: float, activity: float) -> float:
         """Share of the angular-velocity bias's random-walk variance over an interval of
         ``dt_s`` [s] in which the helices made ``activity`` [Hz s] (``sum |w_i| dt``): from
-        ``still_bias_fraction`` with still helices up to 1 at ``bias_full_activity_hz``."""
-        if dt_s <= 0.0:
-            return 1.0
+        ``still_bias_fraction`` with still helices up to 1 at ``bias_full_activity_hz``.
+        Corrections only: their stamps increase, so ``dt_s > 0``."""
         params = self._params
         still = params.still_bias_fraction
         turning = min(1.0, activity / (params.bias_full_activity_hz * dt_s))
