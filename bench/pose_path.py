@@ -8,11 +8,12 @@ Builds the controller node (shipped parameters, wall clock) in this process, giv
 ``bench/latency.py``'s goal (at the goal position, approach 3 degrees off the nose: ORIENT
 under the fuzzy-PI stage, the costliest step) and calls its pose callback with serialized
 poses stamped now, from this thread, with its pose thread stopped. Each part of the callback
-is timed: the pose's bytes read, its check, the gate, the mission step (estimator and law),
-the rates' publish (the end of what ``flagella_rates`` waits for), the state's publish; one
-pose per period, the thread asleep in between, as the node's pose thread is (its caches go
-cold while it waits). Prints the median of each part [us] and their sum up to the rates'
-publish. Not a test.
+is timed: the pose's bytes read, its check, the gate, the mission step (estimator and law;
+the mission hands the rates out from inside it, so it includes their publish), the rates'
+publish, the state's publish; one pose per period, the thread asleep in between, as the
+node's pose thread is (its caches go cold while it waits). Prints the median of each part
+[us], and the median time from the callback's start to the end of the rates' publish (what
+``flagella_rates`` waits for). Not a test.
 """
 
 from __future__ import annotations
@@ -29,7 +30,7 @@ PARTS = (
     ("pose_fields_from_bytes", "read the pose's bytes"),
     ("checked_pose", "check the pose"),
     ("admit", "gate"),
-    ("update", "mission step"),
+    ("update", "mission step (with the rates' publish)"),
     ("_publish_rates", "publish the rates"),
     ("_publish_state", "publish the state"),
 )
@@ -44,6 +45,7 @@ def measure(node, controller_node, rate_hz: float, seconds: float) -> dict:
     from helix_ros.messages import pose_to_msg, s_to_stamp
 
     times: dict[str, list[int]] = {name: [] for name, _ in PARTS}
+    rates_out: list[int] = []  # end of the rates' publish [ns, perf_counter]
     owners = {
         "pose_fields_from_bytes": controller_node,
         "checked_pose": controller_node,
@@ -60,7 +62,10 @@ def measure(node, controller_node, rate_hz: float, seconds: float) -> dict:
         def wrapper(*args, **kwargs):
             start = time.perf_counter_ns()
             result = function(*args, **kwargs)
-            times[name].append(time.perf_counter_ns() - start)
+            end = time.perf_counter_ns()
+            times[name].append(end - start)
+            if name == "_publish_rates":
+                rates_out.append(end)
             return result
 
         return wrapper
@@ -82,6 +87,7 @@ def measure(node, controller_node, rate_hz: float, seconds: float) -> dict:
             start = time.perf_counter_ns()
             node.pose_callback(data)
             total.append(time.perf_counter_ns() - start)
+            rates_out[-1] -= start
             next_s += period_s
             delay = next_s - time.perf_counter()
             if delay > 0.0:
@@ -92,6 +98,7 @@ def measure(node, controller_node, rate_hz: float, seconds: float) -> dict:
     skip = count // 6  # the estimator's and the law's start
     medians = {name: statistics.median(values[skip:]) / 1e3 for name, values in times.items()}
     medians["callback"] = statistics.median(total[skip:]) / 1e3
+    medians["rates_out"] = statistics.median(rates_out[skip:]) / 1e3
     return medians
 
 
@@ -125,13 +132,13 @@ def main() -> int:
                 node.destroy_node()
             if stage != Stage.ORIENT:
                 raise SystemExit(f"pose_path: the mission left ORIENT ({stage.name})")
-            rates_out_us = sum(medians[name] for name, _ in PARTS[:5])
             print(f"\n{rate_hz:g} Hz, ORIENT, fuzzy-PI: median per pose")
             print("| part | us |")
             print("|---|---|")
             for name, label in (*PARTS, ("callback", "whole callback")):
                 print(f"| {label} | {medians[name]:.1f} |")
-            print(f"rates out after {rates_out_us:.0f} us (the medians of the parts before them)")
+            out_us = medians["rates_out"]
+            print(f"rates out after {out_us:.0f} us (median, from the callback's start)")
     finally:
         context.try_shutdown()
     return 0

@@ -362,8 +362,8 @@ class ControllerNode(Node):
 
     @_serialized
     def pose_callback(self, data: bytes) -> None:
-        """One control step for a serialized ``geometry_msgs/PoseStamped``; the rates go out
-        before anything else is built."""
+        """One control step for a serialized ``geometry_msgs/PoseStamped``; the mission hands
+        the rates out to be published as soon as it has them, before it builds its output."""
         now_s = self._now_s()
         try:
             pose = pose_fields_from_bytes(data)
@@ -388,11 +388,12 @@ class ControllerNode(Node):
                 f"{self._values['max_latency_s']:g}): clocks not synchronised? latency not "
                 "compensated",
             )
-        output = self._mission.update(stamp_s, position, orientation, now_s=act_s)
+        output = self._mission.update(
+            stamp_s, position, orientation, now_s=act_s, on_rates=self._publish_rates
+        )
         if output.stage == Stage.FAULT:  # the core refused what the gate let through
             self._fault("pose", f"{_BAD_POSE}{output.fault_reason}")
             return
-        self._publish_rates(output.rates_hz)
         self._publish_state(output, Time(sec=pose.sec, nanosec=pose.nanosec))
         if self._active is not None:
             self._action_step(self._active, output, stamp_s, now_s - stamp_s)

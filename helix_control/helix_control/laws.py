@@ -7,6 +7,11 @@ positive error asks its helix to spin up. Every law returns rates that sum to ze
 rotation, eq 26) and saturates them with :func:`saturate_rates`, which scales all three
 together instead of clipping them apart, so the sum stays zero and the turn keeps its axis.
 
+Rates come back as a tuple of three floats, from the laws and from the helpers here alike:
+this is the controller's per-pose path, and with the caches cold between poses the first
+numpy call of a step costs ~40 us, more than a law's arithmetic (``bench/pose_path.py``).
+Wrap them in ``numpy.asarray`` for array arithmetic (``2 * rates`` repeats a tuple).
+
 PI laws follow python-control's split between output and state update
 (:func:`pi_output`, :func:`pi_state_update`) and use back-calculation anti-windup: the
 integral is driven by ``(saturated - unsaturated) / antiwindup_time_s`` as well as by
@@ -18,37 +23,33 @@ from __future__ import annotations
 import math
 from typing import Protocol
 
-import numpy as np
-
 from helix_control.fuzzy import FuzzySpec, GainSurface
 from helix_control.geometry import heading_error_from_errors_rad
 from helix_core.validation import positive_number
 
+Rates = tuple[float, float, float]
 
-def saturate_rates(rates_hz, omega_max_hz: float) -> np.ndarray:
-    """Scale ``rates_hz`` so that no magnitude exceeds ``omega_max_hz``.
+
+def saturate_rates(rates_hz, omega_max_hz: float) -> Rates:
+    """``rates_hz`` scaled so that no magnitude exceeds ``omega_max_hz``.
 
     Scaling (not clipping) keeps the ratios, hence ``sum(rates) == 0`` and the rotation axis.
 
     Parameters
     ----------
-    rates_hz : array_like, shape (3,)
+    rates_hz : three numbers [Hz]
     omega_max_hz : float
         Limit of each helix rate [Hz], > 0.
     """
-    return np.array(_saturated(tuple(map(float, rates_hz)), omega_max_hz))
-
-
-def _saturated(rates_hz: tuple[float, ...], omega_max_hz: float) -> tuple[float, ...]:
-    """:func:`saturate_rates` on a float tuple (the laws' per-pose path: no array calls)."""
-    peak = max(abs(v) for v in rates_hz)
+    w1, w2, w3 = map(float, rates_hz)
+    peak = max(abs(w1), abs(w2), abs(w3))
     if peak <= omega_max_hz:
-        return rates_hz
+        return w1, w2, w3
     scale = omega_max_hz / peak
-    return tuple(v * scale for v in rates_hz)
+    return w1 * scale, w2 * scale, w3 * scale
 
 
-def saturate_about(common_hz: float, deviation_hz, omega_max_hz: float) -> np.ndarray:
+def saturate_about(common_hz: float, deviation_hz, omega_max_hz: float) -> Rates:
     """``common + s * deviation`` with the largest ``s`` in [0, 1] that respects the limit.
 
     For swimming with a heading correction: ``deviation`` sums to zero, so the rate sum (the
@@ -57,6 +58,8 @@ def saturate_about(common_hz: float, deviation_hz, omega_max_hz: float) -> np.nd
     """
     c = min(max(float(common_hz), -omega_max_hz), omega_max_hz)
     d = tuple(map(float, deviation_hz))
+    if len(d) != 3:
+        raise ValueError(f"deviation_hz must be 3 numbers, got {deviation_hz!r}")
     scale = 1.0
     for value in d:
         if value > 0.0:
@@ -64,7 +67,7 @@ def saturate_about(common_hz: float, deviation_hz, omega_max_hz: float) -> np.nd
         elif value < 0.0:
             scale = min(scale, (-omega_max_hz - c) / value)
     scale = max(scale, 0.0)
-    return np.array([c + scale * value for value in d])
+    return c + scale * d[0], c + scale * d[1], c + scale * d[2]
 
 
 def bias_cancelling_rates(
@@ -74,7 +77,7 @@ def bias_cancelling_rates(
     fraction: float,
     omega_max_hz: float,
     efficiency=(1.0, 1.0, 1.0),
-) -> np.ndarray:
+) -> Rates:
     """``rates_hz`` [Hz] plus the zero-sum helix rates whose body turn (eqs 22-23) cancels
     ``fraction`` of the body angular-velocity bias ``omega_bias_radps`` [rad/s] about body y
     and z (the roll about x is left), each helix's share divided by its thrust
@@ -121,8 +124,9 @@ class Law(Protocol):
     def reset(self) -> None:
         """Forget all internal state (integrals, filters, switch state)."""
 
-    def update(self, errors, dt_s: float) -> np.ndarray:
-        """Rates [Hz] (3,), sum zero, ``|w| <= omega_max_hz``; ``dt_s = 0`` freezes states."""
+    def update(self, errors, dt_s: float) -> Rates:
+        """Rates [Hz], three floats, sum zero, ``|w| <= omega_max_hz``; ``dt_s = 0`` freezes
+        states."""
 
     @property
     def gains(self) -> tuple[float, float]:
@@ -163,9 +167,10 @@ class PLaw:
     def reset(self) -> None:
         pass
 
-    def update(self, errors, dt_s: float) -> np.ndarray:
+    def update(self, errors, dt_s: float) -> Rates:
         gain = self.gain_hz
-        return np.array(_saturated(tuple(gain * e for e in _as_errors(errors)), self.omega_max_hz))
+        e1, e2, e3 = _as_errors(errors)
+        return saturate_rates((gain * e1, gain * e2, gain * e3), self.omega_max_hz)
 
     @property
     def gains(self) -> tuple[float, float]:
@@ -199,19 +204,21 @@ class PILaw:
         self.ki_hz_per_s = positive_number("ki_hz_per_s", ki_hz_per_s)
         self.omega_max_hz = positive_number("omega_max_hz", omega_max_hz)
         self.antiwindup_time_s = positive_number("antiwindup_time_s", antiwindup_time_s)
-        self._integral_hz = np.zeros(3)
+        self.reset()
 
     def reset(self) -> None:
-        self._integral_hz = np.zeros(3)
+        self._integral_hz = (0.0, 0.0, 0.0)
 
-    def update(self, errors, dt_s: float) -> np.ndarray:
-        e = np.array(_as_errors(errors))
-        raw = pi_output(self.kp_hz, self._integral_hz, e)
+    def update(self, errors, dt_s: float) -> Rates:
+        e = _as_errors(errors)
+        raw = tuple(pi_output(self.kp_hz, i, ek) for i, ek in zip(self._integral_hz, e))
         rates = saturate_rates(raw, self.omega_max_hz)
-        integral = pi_state_update(
-            self._integral_hz, e, self.ki_hz_per_s, dt_s, rates - raw, self.antiwindup_time_s
+        i1, i2, i3 = (
+            pi_state_update(i, ek, self.ki_hz_per_s, dt_s, w - r, self.antiwindup_time_s)
+            for i, ek, w, r in zip(self._integral_hz, e, rates, raw)
         )
-        self._integral_hz = integral - integral.mean()
+        mean = (i1 + i2 + i3) / 3.0
+        self._integral_hz = (i1 - mean, i2 - mean, i3 - mean)
         return rates
 
     @property
@@ -296,7 +303,7 @@ class FuzzyPILaw:
             else:
                 self._error_sign[k] = sign_now
 
-    def update(self, errors, dt_s: float) -> np.ndarray:
+    def update(self, errors, dt_s: float) -> Rates:
         e = _as_errors(errors)
         errs = e[:2]
         if self.reset_at_first_crossing:
@@ -315,7 +322,7 @@ class FuzzyPILaw:
             self._kp[k], self._ki[k] = kp * self.kp_scale, ki * self.ki_scale
             raw_rates[k] = pi_output(self._kp[k], self._integral_hz[k], errs[k])
         commanded = (raw_rates[0], raw_rates[1], -raw_rates[0] - raw_rates[1])
-        rates = _saturated(commanded, self.omega_max_hz)
+        rates = saturate_rates(commanded, self.omega_max_hz)
         if dt_s > 0.0:
             for k in range(2):
                 self._integral_hz[k] = pi_state_update(
@@ -326,7 +333,7 @@ class FuzzyPILaw:
                     rates[k] - commanded[k],
                     self.antiwindup_time_s,
                 )
-        return np.array(rates)
+        return rates
 
     @property
     def gains(self) -> tuple[float, float]:
@@ -386,7 +393,7 @@ class SwitchedLaw:
         self.coarse.reset()
         self.fine.reset()
 
-    def update(self, errors, dt_s: float) -> np.ndarray:
+    def update(self, errors, dt_s: float) -> Rates:
         angle = heading_error_from_errors_rad(_as_errors(errors))
         if self._fine_active and angle > self.switch_angle_rad + self.hysteresis_rad:
             self._fine_active = False

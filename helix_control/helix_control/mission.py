@@ -30,7 +30,7 @@ from __future__ import annotations
 import dataclasses
 import enum
 import math
-from collections.abc import Mapping
+from collections.abc import Callable, Mapping
 from dataclasses import dataclass
 from typing import NamedTuple
 
@@ -597,6 +597,21 @@ class MissionOutput(NamedTuple):
     innovation_rad: float = 0.0
 
 
+class _Step(NamedTuple):
+    """A stage's step as float tuples, before it becomes a :class:`MissionOutput`: the rates
+    can go out before any array is built (see :meth:`Mission.update`)."""
+
+    rates_hz: tuple[float, float, float]
+    law: str
+    heading_error_rad: float
+    distance_m: float
+    errors: tuple[float, float, float]
+    gains: tuple[float, float]
+
+
+_IDLE_STEP = _Step((0.0, 0.0, 0.0), "none", 0.0, 0.0, (0.0, 0.0, 0.0), (0.0, 0.0))
+
+
 def build_law(params: MissionParams):
     """The orientation law ``params.law`` selects, with ``params``' gains."""
     omega = params.omega_max_hz
@@ -840,7 +855,12 @@ class Mission:
         )
 
     def update(
-        self, t_s: float, position_m, orientation_xyzw, now_s: float | None = None
+        self,
+        t_s: float,
+        position_m,
+        orientation_xyzw,
+        now_s: float | None = None,
+        on_rates: Callable[[tuple[float, float, float]], None] | None = None,
     ) -> MissionOutput:
         """One control step from a pose measured at ``t_s``.
 
@@ -858,6 +878,11 @@ class Mission:
             Time the rates returned will act from [s], on the clock of ``t_s`` (the
             controller's clock at receipt); must not decrease. The estimator predicts the pose
             to it. Default: ``t_s + estimator_latency_s``.
+        on_rates : callable, optional
+            Called with the rates [Hz] (three floats) as soon as they are known, before the
+            output is built and the estimator told: a node publishes them from there, so
+            the rest of the step is off the pose-to-rates path. Not called for a FAULT
+            output (its rates are zero).
 
         Returns
         -------
@@ -921,13 +946,19 @@ class Mission:
                 estimate.innovation_m,
                 estimate.innovation_rad,
             )
-            output = self._stage_output(dt_s, (px, py, pz), (qx, qy, qz, qw), norm)
-            estimator.command(now, output.rates_hz.tolist())
-            return output
-        return self._stage_output(dt_s, (px, py, pz), (qx, qy, qz, qw), norm)
+        step = self._stage_output(dt_s, (px, py, pz), (qx, qy, qz, qw), norm)
+        if isinstance(step, MissionOutput):  # the stage machine's own FAULT
+            return step
+        if on_rates is not None:
+            on_rates(step.rates_hz)
+        if estimator is not None:
+            estimator.command(now, step.rates_hz)
+        return self._output(step)
 
-    def _stage_output(self, dt_s: float, position: tuple, quaternion: tuple, norm: float):
-        """The stage machine's output for a checked pose (``quaternion / norm`` is unit)."""
+    def _stage_output(
+        self, dt_s: float, position: tuple, quaternion: tuple, norm: float
+    ) -> _Step | MissionOutput:
+        """The stage machine's step for a checked pose (``quaternion / norm`` is unit)."""
         px, py, pz = position
         qx, qy, qz, qw = quaternion
         if self.stage == _FAULT:
@@ -935,9 +966,7 @@ class Mission:
         if self.goal is None:
             self.stage = _IDLE
         if self.stage == _IDLE:
-            return MissionOutput(
-                rates_hz=_ZERO3.copy(), stage=_IDLE, law="none", mode=self._params.mode
-            )
+            return _IDLE_STEP
         axes = quat_to_axes((qx / norm, qy / norm, qz / norm, qw / norm))
         return self._step(dt_s, (px, py, pz), axes)
 
@@ -1094,7 +1123,7 @@ class Mission:
             self._steer_integral = integral
         return tuple(e + i for e, i in zip(errors, integral))
 
-    def _step(self, dt_s: float, position: tuple, axes: tuple) -> MissionOutput:
+    def _step(self, dt_s: float, position: tuple, axes: tuple) -> _Step | MissionOutput:
         """One step toward the goal; ``position`` [m] and the body ``axes`` (world
         coordinates, see ``quat_to_axes``) as float tuples: plain floats throughout, array
         calls cost more than this arithmetic on every pose."""
@@ -1129,9 +1158,7 @@ class Mission:
                     law = "bias"
                 else:
                     rates, law = (0.0, 0.0, 0.0), "none"
-                return self._output(
-                    rates, law, approach_error, distance, (0.0, 0.0, 0.0), (0.0, 0.0)
-                )
+                return _Step(rates, law, approach_error, distance, (0.0, 0.0, 0.0), (0.0, 0.0))
             if stage == _ORIENT:
                 if approach_error <= angle_tolerance_rad and self._approach_seen_within(
                     angle_tolerance_rad
@@ -1146,7 +1173,7 @@ class Mission:
                 rates = self._law.update(errors, dt_s)
                 if estimator is not None:
                     rates = self._turning_in_place(rates, delta, x_axis, estimator)
-                return self._output(
+                return _Step(
                     rates, self._law.active, approach_error, distance, errors, self._law.gains
                 )
             # ALIGN or SWIM: the target direction is the goal position.
@@ -1161,9 +1188,7 @@ class Mission:
                     self._enter(_SWIM)
                     continue
                 rates = self._law.update(errors, dt_s)
-                return self._output(
-                    rates, self._law.active, heading, distance, errors, self._law.gains
-                )
+                return _Step(rates, self._law.active, heading, distance, errors, self._law.gains)
             # SWIM
             along = delta[0] * x_axis[0] + delta[1] * x_axis[1] + delta[2] * x_axis[2]
             if along <= 0.25 * position_tolerance_m or (
@@ -1185,22 +1210,21 @@ class Mission:
             else:
                 rates = (swim_hz, swim_hz, swim_hz)
                 gains = (0.0, 0.0)
-            return self._output(rates, "swim", heading, distance, errors, gains)
+            return _Step(rates, "swim", heading, distance, errors, gains)
         return self.fault("mission stage machine did not settle")  # pragma: no cover
 
-    def _output(self, rates, law, heading, distance, errors, gains) -> MissionOutput:
-        """``rates`` and ``errors``: float tuples, or fresh arrays from a law (kept, not
-        copied again)."""
+    def _output(self, step: _Step) -> MissionOutput:
+        """The public output of ``step`` (its arrays fresh)."""
         return MissionOutput(
-            rates_hz=np.asarray(rates, dtype=float),
+            rates_hz=np.array(step.rates_hz, dtype=float),
             stage=self.stage,
-            law=law,
+            law=step.law,
             mode=self._params.mode,
-            heading_error_rad=float(heading),
-            distance_m=float(distance),
-            errors=np.asarray(errors, dtype=float),
-            kp=float(gains[0]),
-            ki=float(gains[1]),
+            heading_error_rad=float(step.heading_error_rad),
+            distance_m=float(step.distance_m),
+            errors=np.array(step.errors, dtype=float),
+            kp=float(step.gains[0]),
+            ki=float(step.gains[1]),
             latency_s=self._estimate_figures[0],
             pose_rate_hz=self._estimate_figures[1],
             innovation_m=self._estimate_figures[2],

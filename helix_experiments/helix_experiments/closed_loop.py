@@ -175,10 +175,10 @@ class RotationController:
         axes = quat_to_axes(orientation)
         rates = self.law.update(helix_errors_unchecked(axes, self.target), dt)
         if estimator is not None:
-            estimator.command(now_s, rates.tolist())
+            estimator.command(now_s, rates)
         kp, ki = self.law.gains
         return Step(
-            tuple(rates.tolist()),
+            rates,
             heading_error_unchecked(axes[0], self.target),
             kp,
             ki,

@@ -51,7 +51,7 @@ def _errors(angle_deg, azimuth=0.3):
 def test_saturate_rates_scales_and_keeps_the_zero_sum(rates, expected):
     out = saturate_rates(rates, 50.0)
     assert_allclose(out, expected)
-    assert out.sum() == pytest.approx(0.0, abs=1e-12)
+    assert sum(out) == pytest.approx(0.0, abs=1e-12)
 
 
 @pytest.mark.parametrize(
@@ -81,7 +81,7 @@ def test_p_law_is_proportional_then_saturated():
     assert_allclose(law.update(e, 0.01), 50.0 * e)
     big = law.update(_errors(120.0, azimuth=math.pi / 2), 0.01)  # |E1| = 1
     assert np.max(np.abs(big)) == pytest.approx(50.0)
-    assert big.sum() == pytest.approx(0.0, abs=1e-12)
+    assert sum(big) == pytest.approx(0.0, abs=1e-12)
     assert law.gains == (50.0, 0.0) and law.active == "p"
 
 
@@ -90,7 +90,7 @@ def test_pi_law_integrates_and_its_windup_is_bounded():
     e = _errors(2.0)
     first = law.update(e, 0.01)
     second = law.update(e, 0.01)
-    assert_allclose(second - first, 100.0 * 0.01 * e, rtol=1e-9)
+    assert_allclose(np.subtract(second, first), 100.0 * 0.01 * e, rtol=1e-9)
     # Held at a large error the output saturates; back-calculation keeps the integral near
     # the saturation point instead of growing ~ ki * e * t without bound.
     big = _errors(60.0)
@@ -190,13 +190,15 @@ def test_switched_law_resets_the_fuzzy_integral_on_every_entry():
     "make", [lambda: PLaw(50.0, 50.0), lambda: PILaw(80.0, 50.0, 50.0, 0.1), _fuzzy]
 )
 def test_every_law_gives_a_pure_rotation_within_the_limit(make):
+    """... as three plain floats (the per-pose path builds no arrays)."""
     law = make()
     rng = np.random.default_rng(5)
     for _ in range(50):
         target = rng.standard_normal(3)
         rotation = matrix_from_x_axis(rng.standard_normal(3))
         rates = law.update(helix_errors(rotation, target), 0.01)
-        assert rates.sum() == pytest.approx(0.0, abs=1e-9)
+        assert isinstance(rates, tuple) and [type(v) for v in rates] == [float] * 3
+        assert sum(rates) == pytest.approx(0.0, abs=1e-9)
         assert np.max(np.abs(rates)) <= 50.0 + 1e-9
 
 

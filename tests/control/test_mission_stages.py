@@ -251,13 +251,34 @@ def test_paper_mode_reaches_the_position_whatever_the_align_threshold(threshold_
     assert realigns >= 1
 
 
-def test_output_is_immutable():
-    out = Mission().update(0.0, [0, 0, 0], IDENTITY)
+def test_output_is_immutable_and_shares_no_writable_array():
+    mission = Mission()
+    out = mission.update(0.0, [0, 0, 0], IDENTITY)
     assert isinstance(out, MissionOutput)
     with pytest.raises(AttributeError):
         out.stage = Stage.HOLD  # type: ignore[misc]
+    out.errors[0] = out.rates_hz[0] = 1.0  # its own arrays: the next output is untouched
+    again = mission.update(0.1, [0, 0, 0], IDENTITY)
+    assert again.errors.tolist() == [0.0] * 3 and again.rates_hz.tolist() == [0.0] * 3
+    fault = mission.update(0.2, [math.nan, 0, 0], IDENTITY)
+    assert fault.stage == Stage.FAULT
     with pytest.raises(ValueError, match="read-only"):
-        out.errors[0] = 1.0  # the shared zeros of an output without a law
+        fault.errors[0] = 1.0  # the shared zeros of an output without a law
+
+
+@pytest.mark.parametrize("estimator", ["kalman", "none"])
+def test_on_rates_gets_each_steps_rates_as_floats_and_nothing_for_a_fault(estimator):
+    """What a node publishes from ``on_rates`` is exactly the output's rates."""
+    mission = Mission(dataclasses.replace(MissionParams(), estimator=estimator))
+    mission.set_goal(FIG6_GOAL)
+    seen: list = []
+    for k in range(5):
+        out = mission.update(0.01 * k, [0, 0, 0], IDENTITY, on_rates=seen.append)
+        assert out.stage == Stage.ALIGN and np.abs(out.rates_hz).max() > 1.0
+        assert seen[-1] == tuple(out.rates_hz.tolist()) and len(seen) == k + 1
+        assert [type(v) for v in seen[-1]] == [float] * 3
+    fault = mission.update(0.05, [0, 0, math.inf], IDENTITY, on_rates=seen.append)
+    assert fault.stage == Stage.FAULT and len(seen) == 5
 
 
 @pytest.mark.parametrize("estimator", ["kalman", "none"])
