@@ -15,11 +15,12 @@ A spec (YAML, see ``docs/sweep.md``) names a case, optional law/mode/duration/fi
 override or extend it. Runs go to an embedded ``LocalCluster`` (one worker process per core,
 one thread each, listening on 127.0.0.1 only, no dashboard), to an existing scheduler
 (``--scheduler``), or stay in this process (``--workers 0``). Rows are appended to
-``OUT/runs/*.parquet`` as runs finish; a rerun of the same spec skips the rows already there.
+``OUT/runs/*.parquet`` as runs finish; a rerun of the same spec skips the rows already there,
+and refuses an ``OUT`` whose rows other code made (:mod:`helix_experiments.code_digest`).
 
-Exit status: 0 every run finished, 1 some runs failed (their rows say why), 2 bad input
-(nothing ran), 130 stopped by Ctrl-C or SIGTERM (the rows written are whole; rerun to
-resume).
+Exit status: 0 every run finished, 1 some runs failed (their rows say why), 2 bad input or
+an ``OUT`` of other code (nothing ran), 130 stopped by Ctrl-C or SIGTERM (the rows written
+are whole; rerun to resume).
 """
 
 from __future__ import annotations
@@ -33,6 +34,7 @@ from pathlib import Path
 
 from helix_control.mission import LAWS, MODES
 from helix_core.cli import Parser, UsageError, parse_overrides
+from helix_experiments.code_digest import code_digest
 from helix_experiments.experiments import CASE_NAMES
 from helix_experiments.sweep_plot import AGGREGATES, plot_heat_map
 from helix_experiments.sweep_run import Progress, execute
@@ -147,6 +149,7 @@ def run_sweep(args) -> int:
         raise UsageError(str(error)) from None
     interrupted = False
     try:
+        _refuse_other_code(store, args.out)
         done = store.done_ids()
         todo = [run for run in runs if run.run_id not in done]
         where = (
@@ -198,6 +201,23 @@ def run_sweep(args) -> int:
     if failed:
         print(f"sweep: {failed} runs failed (status/error columns)", file=sys.stderr)
     return EXIT_FAILED_RUNS if failed else 0
+
+
+def _refuse_other_code(store: ResultStore, out: Path) -> None:
+    """Raise ``UsageError`` if ``out`` holds rows that other code made: a resume would mix
+    them with this code's, and the ids match (they hash the runs' inputs, not the code)."""
+    current = code_digest()
+    others = {digest: count for digest, count in store.code_digests().items() if digest != current}
+    if others:
+        made_by = ", ".join(
+            f"{count} by {'code that did not record it' if digest is None else digest}"
+            for digest, count in sorted(others.items(), key=lambda item: str(item[0]))
+        )
+        raise UsageError(
+            f"{out} holds runs of other code ({made_by}; this code is {current}): a sweep "
+            f"there would mix their rows with this code's. Give another --out, or delete "
+            f"{out / 'runs'} to start over"
+        )
 
 
 def _dir_parser(prog: str, description: str) -> argparse.ArgumentParser:

@@ -19,6 +19,7 @@ import sys
 import time
 from collections.abc import Callable, Sequence
 
+from helix_experiments.code_digest import code_digest
 from helix_experiments.experiments import resolve, resolve_random, run_random, run_setup
 from helix_experiments.sweep_spec import Run
 from helix_experiments.sweep_store import METRIC_PREFIX, PARAM_PREFIX
@@ -97,6 +98,7 @@ def failed_row(run: Run, error: BaseException, wall_time_s: float | None = None)
         "error": f"{type(error).__name__}: {error}",
         "wall_time_s": wall_time_s,
         "version": _version(),
+        "code_digest": code_digest(),
         "host": socket.gethostname(),
         "finished_utc": datetime.datetime.now(datetime.timezone.utc).isoformat(),
     }
@@ -117,6 +119,7 @@ def run_one(run: Run) -> dict:
         "wall_time_s": time.perf_counter() - started,
         "cpu_time_s": time.process_time() - cpu_started,
         "version": _version(),
+        "code_digest": code_digest(),
         "host": socket.gethostname(),
         "finished_utc": datetime.datetime.now(datetime.timezone.utc).isoformat(),
     }

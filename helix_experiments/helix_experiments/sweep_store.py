@@ -15,6 +15,7 @@ process is removed when the directory is next opened. Rows are read back dedupli
 
 from __future__ import annotations
 
+import collections
 import contextlib
 import csv
 import fcntl
@@ -142,6 +143,15 @@ class ResultStore:
     def done_ids(self) -> set[str]:
         """``run_id`` of every row written so far (finished or failed)."""
         return set(self.read_table().column("run_id").to_pylist())
+
+    def code_digests(self) -> dict[str | None, int]:
+        """How many rows each ``code_digest`` made (``None``: rows that do not record it)."""
+        table = self.read_table()
+        if table.num_rows == 0:
+            return {}
+        if "code_digest" not in table.column_names:
+            return {None: table.num_rows}
+        return dict(collections.Counter(table.column("code_digest").to_pylist()))
 
     def compact(self) -> None:
         """Merge the part files into one (a long sweep leaves one per second of running).

@@ -16,6 +16,7 @@ import pytest
 from conftest import sweep_command, sweep_env
 
 from helix_experiments import sweep
+from helix_experiments.code_digest import code_digest
 from helix_experiments.sweep_plot import heat_map
 from helix_experiments.sweep_run import MAX_RUNS_PER_TASK, batch_size, execute, run_one
 from helix_experiments.sweep_spec import expand, spec_from_mapping
@@ -118,6 +119,23 @@ def test_the_cli_on_an_existing_scheduler_matches_the_in_process_loop(tmp_path, 
     assert [line.split()[1] for line in table[1:]] == ["20", "100"]
     assert sweep.main(["summary", str(tmp_path / "empty")]) == 2
     assert "holds no sweep results" in capsys.readouterr().err
+
+
+def test_a_sweep_refuses_a_directory_that_other_code_wrote(tmp_path, monkeypatch, capsys):
+    """The ids hash the runs' inputs, so after a change to the code a resume would take the
+    old rows for this code's: each row records the code's digest, and the sweep refuses."""
+    out = tmp_path / "a"
+    args = ["--case", "fig3", "--duration", "1", "--seeds", "2", "--grid", "p_gain=20,100"]
+    assert sweep.main([*args, "--workers", "0", "--out", str(out)]) == 0
+    made_by = code_digest()
+    assert ResultStore(out).code_digests() == {made_by: 4}
+    monkeypatch.setattr(sweep, "code_digest", lambda: "0123456789ab")  # the code changed
+    capsys.readouterr()
+    assert sweep.main([*args, "--workers", "0", "--out", str(out)]) == 2
+    error = capsys.readouterr().err
+    assert f"holds runs of other code (4 by {made_by}; this code is 0123456789ab)" in error
+    assert ResultStore(out).read_table().num_rows == 4  # nothing ran, nothing was written
+    assert sweep.main([*args, "--workers", "0", "--out", str(tmp_path / "b")]) == 0
 
 
 def test_plot_writes_a_png_heat_map_of_two_axes(tmp_path):

@@ -124,3 +124,16 @@ def test_progress_prints_plain_lines_with_rate_and_eta_off_a_terminal():
     assert lines[0].startswith("[") and "1/3 (33 %), 0 failed" in lines[0]
     assert "3/3 (100 %), 1 failed" in lines[1] and "runs/s" in lines[1] and "ETA" in lines[1]
     assert "\r" not in stream.getvalue()
+
+
+def test_the_code_digest_counts_rows_and_rows_without_one_count_as_unknown(tmp_path):
+    runs = expand(spec_from_mapping(SPEC))[:2]
+    store = ResultStore(tmp_path)
+    assert store.code_digests() == {}
+    store.open_for_writing()
+    try:
+        for run in runs:  # rows as a sweep wrote them before rows recorded the code
+            store.add({"run_id": run.run_id, "status": "ok"})
+    finally:
+        store.close()
+    assert store.code_digests() == {None: 2}
