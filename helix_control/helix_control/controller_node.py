@@ -207,6 +207,11 @@ def _serialized(callback):
     return locked
 
 
+def _system_time_s() -> float:
+    """The system clock [s]: what the node clock reads without sim time."""
+    return time.time_ns() * 1e-9
+
+
 def uuid_text(goal_uuid) -> str:
     """The canonical text (8-4-4-4-12 hex) of a ``unique_identifier_msgs/UUID``."""
     return str(uuid.UUID(bytes=bytes(goal_uuid.uuid)))
@@ -271,13 +276,18 @@ class ControllerNode(Node):
         # wall time it has a thread of its own (helix_ros.dedicated_subscription); on sim
         # time it stays on the executor, which handles a /clock message before the pose that
         # follows it (a pose thread could run ahead of the node clock, and the future-stamp
-        # check would refuse good poses).
+        # check would refuse good poses). Hence use_sim_time is fixed at start.
         self._pose_thread = None
-        if self.get_parameter("use_sim_time").value:
+        self._use_sim_time = bool(self.get_parameter("use_sim_time").value)
+        if self._use_sim_time:
+            self._pose_now_s = self._now_s
             self.create_subscription(
                 PoseStamped, "pose", self.pose_callback, POSE_SUBSCRIPTION_QOS, raw=True
             )
         else:
+            # The node clock without sim time is the system clock; read directly, it costs
+            # ~8 us on a cold pose instead of ~75 us through rclpy's Clock.now().
+            self._pose_now_s = _system_time_s
             self._pose_thread = DedicatedSubscription(
                 self, PoseStamped, "pose", self.pose_callback, POSE_SUBSCRIPTION_QOS, raw=True
             )
@@ -331,7 +341,13 @@ class ControllerNode(Node):
 
     @_serialized
     def parameters_callback(self, parameters) -> SetParametersResult:
-        """Validate a change as a whole (mission parameters by building ``MissionParams``)."""
+        """Validate a change as a whole (mission parameters by building ``MissionParams``).
+        ``use_sim_time`` is refused: it chose the pose path at start."""
+        for parameter in parameters:
+            if parameter.name == "use_sim_time" and parameter.value != self._use_sim_time:
+                reason = "use_sim_time is fixed at start (it chooses the pose path): restart"
+                self._warn("parameter", f"parameter change refused: {reason}")
+                return SetParametersResult(successful=False, reason=reason)
         try:
             changes = checked_changes(self._specs, parameters, {})
             values = {**self._values, **{k: v for k, v in changes.items() if k in self._values}}
@@ -364,7 +380,7 @@ class ControllerNode(Node):
     def pose_callback(self, data: bytes) -> None:
         """One control step for a serialized ``geometry_msgs/PoseStamped``; the mission hands
         the rates out to be published as soon as it has them, before it builds its output."""
-        now_s = self._now_s()
+        now_s = self._pose_now_s()
         try:
             pose = pose_fields_from_bytes(data)
             position, orientation = checked_pose(pose.position, pose.orientation)

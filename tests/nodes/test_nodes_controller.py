@@ -312,6 +312,30 @@ def test_invalid_parameters_are_refused_with_a_reason(ros_context, name, value, 
         controller.destroy_node()
 
 
+@pytest.mark.parametrize("use_sim_time", [False, True])
+def test_use_sim_time_is_fixed_at_start_and_the_pose_path_reads_the_node_clock(
+    ros_context, use_sim_time
+):
+    """It chose the pose path (a thread of its own on wall time, the executor on sim time),
+    so a change is refused and the clock stays as it was; the pose path's time is the node
+    clock's (the system clock, read directly, without sim time)."""
+    controller = make_controller(ros_context, use_sim_time=use_sim_time)
+    try:
+        [result] = controller.set_parameters([Parameter("use_sim_time", value=not use_sim_time)])
+        assert not result.successful and "fixed at start" in result.reason
+        assert controller.get_parameter("use_sim_time").value is use_sim_time
+        assert controller.get_clock().ros_time_is_active is use_sim_time
+        assert (controller._pose_thread is None) is use_sim_time
+        before = controller.get_clock().now().nanoseconds * 1e-9
+        pose_now_s = controller._pose_now_s()
+        after = controller.get_clock().now().nanoseconds * 1e-9
+        assert before <= pose_now_s <= after
+        [same] = controller.set_parameters([Parameter("use_sim_time", value=use_sim_time)])
+        assert same.successful
+    finally:
+        controller.destroy_node()
+
+
 def test_valid_parameter_changes_reach_the_mission(ros_context):
     controller = make_controller(ros_context)
     try:
