@@ -8,8 +8,8 @@ rotation, eq 26) and saturates them with :func:`saturate_rates`, which scales al
 together instead of clipping them apart, so the sum stays zero and the turn keeps its axis.
 
 Rates come back as a tuple of three floats, from the laws and from the helpers here alike:
-this is the controller's per-pose path, and with the caches cold between poses the first
-numpy call of a step costs ~40 us, more than a law's arithmetic (``bench/pose_path.py``).
+this is the controller's per-pose path, and with the caches cold between poses the step's
+numpy calls cost tens of microseconds, more than a law's arithmetic (``bench/pose_path.py``).
 Wrap them in ``numpy.asarray`` for array arithmetic (``2 * rates`` repeats a tuple).
 
 PI laws follow python-control's split between output and state update
