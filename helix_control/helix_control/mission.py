@@ -882,7 +882,7 @@ class Mission:
             Called with the rates [Hz] (three floats) as soon as they are known, before the
             output is built and the estimator told: a node publishes them from there, so
             the rest of the step is off the pose-to-rates path. Not called for a FAULT
-            output (its rates are zero).
+            output (its rates are zero). What it raises propagates, the rates commanded.
 
         Returns
         -------
@@ -949,10 +949,12 @@ class Mission:
         step = self._stage_output(dt_s, (px, py, pz), (qx, qy, qz, qw), norm)
         if isinstance(step, MissionOutput):  # the stage machine's own FAULT
             return step
-        if on_rates is not None:
-            on_rates(step.rates_hz)
-        if estimator is not None:
-            estimator.command(now, step.rates_hz)
+        try:
+            if on_rates is not None:
+                on_rates(step.rates_hz)
+        finally:  # the rates are commanded even if the callback raises
+            if estimator is not None:
+                estimator.command(now, step.rates_hz)
         return self._output(step)
 
     def _stage_output(

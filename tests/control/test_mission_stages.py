@@ -281,6 +281,23 @@ def test_on_rates_gets_each_steps_rates_as_floats_and_nothing_for_a_fault(estima
     assert fault.stage == Stage.FAULT and len(seen) == 5
 
 
+def test_a_raising_on_rates_propagates_and_the_estimator_still_has_the_command():
+    mission = Mission()
+    mission.set_goal(FIG6_GOAL)
+    mission.update(0.0, [0, 0, 0], IDENTITY)
+
+    def publish_fails(rates):
+        raise RuntimeError("publisher gone")
+
+    with pytest.raises(RuntimeError, match="publisher gone"):
+        mission.update(0.01, [0, 0, 0], IDENTITY, on_rates=publish_fails)
+    assert mission.estimator is not None
+    assert mission.estimator._commands[-1][0] == pytest.approx(
+        0.01 + MissionParams().estimator_latency_s
+    )
+    assert mission.update(0.02, [0, 0, 0], IDENTITY).stage == Stage.ALIGN
+
+
 @pytest.mark.parametrize("estimator", ["kalman", "none"])
 def test_hold_needs_the_check_on_hold_confirm_frames_frames_in_a_row(estimator):
     """A still robot on the goal, pointing along the approach: with the estimator HOLD comes
