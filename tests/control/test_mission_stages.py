@@ -281,6 +281,14 @@ def test_on_rates_gets_each_steps_rates_as_floats_and_nothing_for_a_fault(estima
     assert fault.stage == Stage.FAULT and len(seen) == 5
 
 
+def test_idle_reports_what_the_estimator_measures_before_any_goal():
+    mission = Mission()
+    for k in range(5):
+        out = mission.update(0.01 * k, [0, 0, 0], IDENTITY, now_s=0.01 * k + 0.03)
+    assert out.stage == Stage.IDLE and out.rates_hz.tolist() == [0.0] * 3
+    assert out.pose_rate_hz == pytest.approx(100.0) and out.latency_s == pytest.approx(0.03)
+
+
 def test_a_raising_on_rates_propagates_and_the_estimator_still_has_the_command():
     mission = Mission()
     mission.set_goal(FIG6_GOAL)
