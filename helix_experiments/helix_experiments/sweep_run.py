@@ -90,6 +90,17 @@ def base_row(run: Run) -> dict:
     return row
 
 
+def _provenance() -> dict:
+    """The columns that say what made a row and where: package version, code digest, host,
+    time of finishing (UTC)."""
+    return {
+        "version": _version(),
+        "code_digest": code_digest(),
+        "host": socket.gethostname(),
+        "finished_utc": datetime.datetime.now(datetime.timezone.utc).isoformat(),
+    }
+
+
 def failed_row(run: Run, error: BaseException, wall_time_s: float | None = None) -> dict:
     """The row of a run that did not finish: ``status = "failed"`` and the error."""
     return {
@@ -97,10 +108,7 @@ def failed_row(run: Run, error: BaseException, wall_time_s: float | None = None)
         "status": "failed",
         "error": f"{type(error).__name__}: {error}",
         "wall_time_s": wall_time_s,
-        "version": _version(),
-        "code_digest": code_digest(),
-        "host": socket.gethostname(),
-        "finished_utc": datetime.datetime.now(datetime.timezone.utc).isoformat(),
+        **_provenance(),
     }
 
 
@@ -118,10 +126,7 @@ def run_one(run: Run) -> dict:
         **_flatten(metrics),
         "wall_time_s": time.perf_counter() - started,
         "cpu_time_s": time.process_time() - cpu_started,
-        "version": _version(),
-        "code_digest": code_digest(),
-        "host": socket.gethostname(),
-        "finished_utc": datetime.datetime.now(datetime.timezone.utc).isoformat(),
+        **_provenance(),
     }
 
 
