@@ -2,6 +2,7 @@
 
     source env.sh
     python bench/latency.py [--rates 100 500] [--duration 10] [--rounds 4] [--domain-id N]
+                            [--floor]
 
 Two subjects, alive side by side, each on a domain of its own: a plain rclpy relay
 (``bench/plain_relay.py``: the stock executor, message objects, no control work; the floor
@@ -21,7 +22,9 @@ step). Poses a subject could not keep up with are dropped by its keep-last queue
 percentile and maximum of the latency, the subject's CPU time per pose (from /proc), and a
 backlog check (answers == poses, and the latency of the last fifth of the answers against
 the first); then the controller's figures as ratios to the relay's, with the range of the
-per-round median ratios. Target on loopback: median < 1 ms, p99 < 5 ms. Not a test.
+per-round median ratios. Target on loopback: median < 1 ms, p99 < 5 ms. ``--floor`` adds a
+third subject, the controller's node with its control step taken out
+(``bench/controller_floor.py``): what the estimator and the law add end to end. Not a test.
 """
 
 from __future__ import annotations
@@ -282,8 +285,13 @@ def main(argv=None) -> int:
         "--domain-id",
         type=int,
         default=150 + 2 * (os.getpid() % 40),
-        help="ROS_DOMAIN_ID of the relay; the controller's is the next one (default: an even "
+        help="ROS_DOMAIN_ID of the relay; the other subjects' are the next ones (default: an even "
         "id in 150-228, from the PID, so runs on one machine do not hear each other)",
+    )
+    parser.add_argument(
+        "--floor",
+        action="store_true",
+        help="also the controller's node without its control step (bench/controller_floor.py)",
     )
     options = parser.parse_args(argv)
     if options.rounds < 1 or options.duration <= 0.0:
@@ -301,21 +309,24 @@ def main(argv=None) -> int:
 
     controller_exe = ROOT / "ros2_ws/install/helix_control/lib/helix_control/controller"
     config = ROOT / "ros2_ws/install/helix_control/share/helix_control/config/controller.yaml"
+    controller_args = [
+        "--ros-args",
+        "--params-file",
+        str(config),
+        "-p",
+        "pose_timeout_s:=60.0",  # no stale-pose FAULT while the relay is measured
+        "-p",
+        "wall_pose_timeout_s:=0.0",
+        "--log-level",
+        "warn",
+    ]
     subjects = {
         "plain rclpy relay": [sys.executable, str(ROOT / "bench/plain_relay.py")],
-        "controller": [
-            str(controller_exe),
-            "--ros-args",
-            "--params-file",
-            str(config),
-            "-p",
-            "pose_timeout_s:=60.0",  # no stale-pose FAULT while the relay is measured
-            "-p",
-            "wall_pose_timeout_s:=0.0",
-            "--log-level",
-            "warn",
-        ],
+        "controller": [str(controller_exe), *controller_args],
     }
+    if options.floor:
+        floor = [sys.executable, str(ROOT / "bench/controller_floor.py"), *controller_args]
+        subjects["controller, no control step"] = floor
     results = measure_in_rounds(subjects, options)
     print(
         f"pose -> flagella_rates across processes (loopback, Fast DDS "
@@ -343,18 +354,19 @@ def main(argv=None) -> int:
                 f"{r['cpu_per_pose_ms']:.3f} ms | {backlog} "
                 f"({r['first_fifth_median_ms']:.3f}/{r['last_fifth_median_ms']:.3f} ms) |"
             )
-    baseline, controller = results["plain rclpy relay"], results["controller"]
-    for base, ours in zip(baseline, controller):
-        round_ratios = [
-            a / b for a, b in zip(ours["segment_medians_ms"], base["segment_medians_ms"])
-        ]
-        print(
-            f"{ours['rate_hz']:g} Hz: controller / plain relay = "
-            f"{ours['median_ms'] / base['median_ms']:.2f} (median; per round "
-            f"{min(round_ratios):.2f}-{max(round_ratios):.2f}), "
-            f"{ours['p99_ms'] / base['p99_ms']:.2f} (p99), "
-            f"{ours['cpu_per_pose_ms'] / base['cpu_per_pose_ms']:.2f} (CPU per pose)"
-        )
+    baseline = results["plain rclpy relay"]
+    for name in list(results)[1:]:
+        for base, ours in zip(baseline, results[name]):
+            round_ratios = [
+                a / b for a, b in zip(ours["segment_medians_ms"], base["segment_medians_ms"])
+            ]
+            print(
+                f"{ours['rate_hz']:g} Hz: {name} / plain relay = "
+                f"{ours['median_ms'] / base['median_ms']:.2f} (median; per round "
+                f"{min(round_ratios):.2f}-{max(round_ratios):.2f}), "
+                f"{ours['p99_ms'] / base['p99_ms']:.2f} (p99), "
+                f"{ours['cpu_per_pose_ms'] / base['cpu_per_pose_ms']:.2f} (CPU per pose)"
+            )
     return 0
 
 
