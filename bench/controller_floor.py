@@ -28,7 +28,7 @@ def make_floor() -> ControllerNode:
             on_rates((0.0, 0.0, 0.0))
         return idle
 
-    node.mission.update = no_control  # type: ignore[method-assign]
+    node.mission.update = no_control  # the node calls it as self._mission.update
     return node
 
 
