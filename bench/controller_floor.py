@@ -21,7 +21,8 @@ from helix_ros.node_main import run_node
 
 def make_floor() -> ControllerNode:
     node = ControllerNode()
-    idle = MissionOutput(rates_hz=np.zeros(3), stage=Stage.IDLE, law="none", mode="steer")
+    mode = node.mission.params.mode
+    idle = MissionOutput(rates_hz=np.zeros(3), stage=Stage.IDLE, law="none", mode=mode)
 
     def no_control(_t_s, _position, _orientation, now_s=None, on_rates=None) -> MissionOutput:
         if on_rates is not None:
