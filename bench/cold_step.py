@@ -22,7 +22,6 @@ from __future__ import annotations
 
 import argparse
 import json
-import math
 import os
 import shutil
 import statistics
@@ -31,6 +30,8 @@ import sys
 import tempfile
 import time
 from pathlib import Path
+
+from orient_goal import orient_goal
 
 ROOT = Path(__file__).resolve().parents[1]
 COMPILED = {
@@ -43,11 +44,10 @@ _MYPY_CONFIG = "[mypy]\nignore_missing_imports = True\ndisable_error_code = anno
 def measure(gaps_ms: list[float], steps: int, wait: str) -> dict:
     """Median ``Mission.update`` time [us] after each gap (this process's ``helix_control``)."""
     from helix_control import mission as mission_module
-    from helix_control.mission import Goal, Mission, Stage
+    from helix_control.mission import Mission, Stage
 
     mission = Mission()
-    angle = math.radians(3.0)
-    mission.set_goal(Goal((0.0, 0.0, 0.0), (math.cos(angle), math.sin(angle), 0.0)))
+    mission.set_goal(orient_goal())
     stamp_s = 1000.0
     medians = {}
     for gap_ms in gaps_ms:

@@ -38,6 +38,8 @@ import threading
 import time
 from pathlib import Path
 
+from orient_goal import orient_goal
+
 os.environ["ROS_AUTOMATIC_DISCOVERY_RANGE"] = "LOCALHOST"
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -63,7 +65,6 @@ def measure(rate_hz: float, duration_s: float, subject_pid: int, context) -> dic
     from std_msgs.msg import Float64MultiArray
 
     from helix_control.conversions import goal_to_msg
-    from helix_control.mission import Goal
     from helix_msgs.msg import ControllerState
     from helix_msgs.msg import Goal as GoalMsg
     from helix_ros.messages import pose_to_msg, s_to_stamp
@@ -112,12 +113,7 @@ def measure(rate_hz: float, duration_s: float, subject_pid: int, context) -> dic
         20.0,
     ):
         raise SystemExit("latency: the controller did not come up")
-    # At the goal position, approach 3 degrees off the nose: ORIENT under the fuzzy-PI stage
-    # of the proposed law (switch angle 6 degrees), the costliest step.
-    angle = math.radians(3.0)
-    goal_pub.publish(
-        goal_to_msg(Goal((0.0, 0.0, 0.0), (math.cos(angle), math.sin(angle), 0.0)), "world")
-    )
+    goal_pub.publish(goal_to_msg(orient_goal(), "world"))
     goal_pub.wait_for_all_acked()
     pose = pose_to_msg(np.zeros(3), (0.0, 0.0, 0.0, 1.0))
     warmup = max(20, int(rate_hz * 0.5))

@@ -19,10 +19,11 @@ node's pose thread is (its caches go cold while it waits). Prints the median of 
 from __future__ import annotations
 
 import argparse
-import math
 import os
 import statistics
 import time
+
+from orient_goal import orient_goal
 
 os.environ["ROS_AUTOMATIC_DISCOVERY_RANGE"] = "LOCALHOST"
 
@@ -113,7 +114,7 @@ def main() -> int:
 
     from helix_control import controller_node
     from helix_control.conversions import goal_to_msg
-    from helix_control.mission import Goal, Stage
+    from helix_control.mission import Stage
 
     print(f"command: python bench/pose_path.py --rates {' '.join(map(str, args.rates))}")
     context = rclpy.Context()
@@ -123,9 +124,7 @@ def main() -> int:
             node = controller_node.ControllerNode(context=context)
             try:
                 node._pose_thread.stop()  # this thread calls the callback
-                angle = math.radians(3.0)
-                approach = (math.cos(angle), math.sin(angle), 0.0)
-                node.goal_callback(goal_to_msg(Goal((0.0, 0.0, 0.0), approach), "world"))
+                node.goal_callback(goal_to_msg(orient_goal(), "world"))
                 medians = measure(node, controller_node, rate_hz, args.seconds)
                 stage = node.mission.stage
             finally:
