@@ -31,6 +31,7 @@ import signal
 import sys
 import threading
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 from helix_control.mission import LAWS, MODES
 from helix_core.cli import Parser, UsageError, parse_overrides
@@ -48,10 +49,15 @@ from helix_experiments.sweep_spec import (
 from helix_experiments.sweep_store import (
     STOP_SIGNALS,
     ResultStore,
+    code_digests,
+    done_ids,
     format_summary,
     summarize,
     write_summary_csv,
 )
+
+if TYPE_CHECKING:
+    import pyarrow as pa
 
 EXIT_FAILED_RUNS = 1
 EXIT_USAGE = 2
@@ -149,8 +155,9 @@ def run_sweep(args) -> int:
         raise UsageError(str(error)) from None
     interrupted = False
     try:
-        _refuse_other_code(store, args.out)
-        done = store.done_ids()
+        table = store.read_table()
+        _refuse_other_code(table, args.out)
+        done = done_ids(table)
         todo = [run for run in runs if run.run_id not in done]
         where = (
             args.scheduler
@@ -203,11 +210,12 @@ def run_sweep(args) -> int:
     return EXIT_FAILED_RUNS if failed else 0
 
 
-def _refuse_other_code(store: ResultStore, out: Path) -> None:
-    """Raise ``UsageError`` if ``out`` holds rows that other code made: a resume would mix
-    them with this code's, and the ids match (they hash the runs' inputs, not the code)."""
+def _refuse_other_code(table: pa.Table, out: Path) -> None:
+    """Raise ``UsageError`` if ``table`` (the rows in ``out``) holds rows that other code
+    made: a resume would mix them with this code's, and the ids match (they hash the runs'
+    inputs, not the code)."""
     current = code_digest()
-    others = {digest: count for digest, count in store.code_digests().items() if digest != current}
+    others = {digest: count for digest, count in code_digests(table).items() if digest != current}
     if others:
         made_by = ", ".join(
             f"{count} by {'code that did not record it' if digest is None else digest}"

@@ -140,19 +140,6 @@ class ResultStore:
             return table
         return table.take(pa.array(sorted(first.values())))
 
-    def done_ids(self) -> set[str]:
-        """``run_id`` of every row written so far (finished or failed)."""
-        return set(self.read_table().column("run_id").to_pylist())
-
-    def code_digests(self) -> dict[str | None, int]:
-        """How many rows each ``code_digest`` made (``None``: rows that do not record it)."""
-        table = self.read_table()
-        if table.num_rows == 0:
-            return {}
-        if "code_digest" not in table.column_names:
-            return {None: table.num_rows}
-        return dict(collections.Counter(table.column("code_digest").to_pylist()))
-
     def compact(self) -> None:
         """Merge the part files into one (a long sweep leaves one per second of running).
 
@@ -192,6 +179,22 @@ class ResultStore:
         with stop_deferred():
             self._write(pa.table(_columns(self._buffer)))
             self._buffer = []
+
+
+def done_ids(table: pa.Table) -> set[str]:
+    """``run_id`` of every row of ``table`` (:meth:`ResultStore.read_table`; finished or
+    failed)."""
+    return set(table.column("run_id").to_pylist())
+
+
+def code_digests(table: pa.Table) -> dict[str | None, int]:
+    """How many rows of ``table`` each ``code_digest`` made (``None``: rows that do not
+    record it)."""
+    if table.num_rows == 0:
+        return {}
+    if "code_digest" not in table.column_names:
+        return {None: table.num_rows}
+    return dict(collections.Counter(table.column("code_digest").to_pylist()))
 
 
 def _percentile(values: list, q: float) -> float | None:

@@ -20,7 +20,7 @@ from helix_experiments.code_digest import code_digest
 from helix_experiments.sweep_plot import heat_map
 from helix_experiments.sweep_run import MAX_RUNS_PER_TASK, batch_size, execute, run_one
 from helix_experiments.sweep_spec import expand, spec_from_mapping
-from helix_experiments.sweep_store import ResultStore
+from helix_experiments.sweep_store import ResultStore, code_digests
 from support.waiting import wait_until
 
 #: Columns that differ between two executions of the same run.
@@ -128,7 +128,7 @@ def test_a_sweep_refuses_a_directory_that_other_code_wrote(tmp_path, monkeypatch
     args = ["--case", "fig3", "--duration", "1", "--seeds", "2", "--grid", "p_gain=20,100"]
     assert sweep.main([*args, "--workers", "0", "--out", str(out)]) == 0
     made_by = code_digest()
-    assert ResultStore(out).code_digests() == {made_by: 4}
+    assert code_digests(ResultStore(out).read_table()) == {made_by: 4}
     monkeypatch.setattr(sweep, "code_digest", lambda: "0123456789ab")  # the code changed
     capsys.readouterr()
     assert sweep.main([*args, "--workers", "0", "--out", str(out)]) == 2

@@ -7,7 +7,7 @@ import pytest
 
 from helix_experiments.sweep_run import execute
 from helix_experiments.sweep_spec import expand, spec_from_mapping
-from helix_experiments.sweep_store import ResultStore, summarize
+from helix_experiments.sweep_store import ResultStore, code_digests, done_ids, summarize
 
 SPEC = {"case": "fig3", "duration_s": 1.0, "seeds": 2, "grid": {"p_gain": [20, 50, 100]}}
 
@@ -52,10 +52,11 @@ def test_a_rerun_skips_the_finished_runs_and_an_extended_spec_runs_only_the_new_
     runs = expand(spec_from_mapping(SPEC))
     run_into(ResultStore(tmp_path), runs)
     store = ResultStore(tmp_path)
-    assert store.done_ids() == {run.run_id for run in runs}
+    assert done_ids(store.read_table()) == {run.run_id for run in runs}
     before = {path: path.stat().st_mtime_ns for path in store.part_files()}
     more = expand(spec_from_mapping({**SPEC, "seeds": 3}))
-    todo = [run for run in more if run.run_id not in store.done_ids()]
+    done = done_ids(store.read_table())
+    todo = [run for run in more if run.run_id not in done]
     assert [run.seed for run in todo] == [2, 2, 2]
     run_into(store, todo)
     assert {path: path.stat().st_mtime_ns for path in before} == before
@@ -129,11 +130,11 @@ def test_progress_prints_plain_lines_with_rate_and_eta_off_a_terminal():
 def test_the_code_digest_counts_rows_and_rows_without_one_count_as_unknown(tmp_path):
     runs = expand(spec_from_mapping(SPEC))[:2]
     store = ResultStore(tmp_path)
-    assert store.code_digests() == {}
+    assert code_digests(store.read_table()) == {}
     store.open_for_writing()
     try:
         for run in runs:  # rows as a sweep wrote them before rows recorded the code
             store.add({"run_id": run.run_id, "status": "ok"})
     finally:
         store.close()
-    assert store.code_digests() == {None: 2}
+    assert code_digests(store.read_table()) == {None: 2}
