@@ -2,7 +2,7 @@
 
     source env.sh
     python bench/latency.py [--rates 100 500] [--duration 10] [--rounds 4] [--domain-id N]
-                            [--floor]
+                            [--floor] [--twin]
 
 Two subjects, alive side by side, each on a domain of its own: a plain rclpy relay
 (``bench/plain_relay.py``: the stock executor, message objects, no control work; the floor
@@ -24,7 +24,9 @@ backlog check (answers == poses, and the latency of the last fifth of the answer
 the first); then the controller's figures as ratios to the relay's, with the range of the
 per-round median ratios. Target on loopback: median < 1 ms, p99 < 5 ms. ``--floor`` adds a
 third subject, the controller's node with its control step taken out
-(``bench/controller_floor.py``): what the estimator and the law add end to end. Not a test.
+(``bench/controller_floor.py``): what the estimator and the law add end to end. ``--twin``
+adds a second copy of the relay: the ratio of two identical subjects, i.e. the spread of the
+comparison itself on this machine at this moment. Not a test.
 """
 
 from __future__ import annotations
@@ -280,14 +282,19 @@ def main(argv=None) -> int:
     parser.add_argument(
         "--domain-id",
         type=int,
-        default=150 + 2 * (os.getpid() % 40),
-        help="ROS_DOMAIN_ID of the relay; the other subjects' are the next ones (default: an even "
-        "id in 150-228, from the PID, so runs on one machine do not hear each other)",
+        default=150 + 4 * (os.getpid() % 20),
+        help="ROS_DOMAIN_ID of the relay; the other subjects' are the next ones (default: a "
+        "multiple of 4 in 150-226, from the PID, so runs on one machine do not hear each other)",
     )
     parser.add_argument(
         "--floor",
         action="store_true",
         help="also the controller's node without its control step (bench/controller_floor.py)",
+    )
+    parser.add_argument(
+        "--twin",
+        action="store_true",
+        help="also a second copy of the relay: the ratio of two identical subjects",
     )
     options = parser.parse_args(argv)
     if options.rounds < 1 or options.duration <= 0.0:
@@ -316,13 +323,13 @@ def main(argv=None) -> int:
         "--log-level",
         "warn",
     ]
-    subjects = {
-        "plain rclpy relay": [sys.executable, str(ROOT / "bench/plain_relay.py")],
-        "controller": [str(controller_exe), *controller_args],
-    }
+    relay = [sys.executable, str(ROOT / "bench/plain_relay.py")]
+    subjects = {"plain rclpy relay": relay, "controller": [str(controller_exe), *controller_args]}
     if options.floor:
         floor = [sys.executable, str(ROOT / "bench/controller_floor.py"), *controller_args]
         subjects["controller, no control step"] = floor
+    if options.twin:
+        subjects["plain rclpy relay, second copy"] = relay
     results = measure_in_rounds(subjects, options)
     print(
         f"pose -> flagella_rates across processes (loopback, Fast DDS "

@@ -3,7 +3,7 @@ filtered one the HOLD check reads, the filter's std, and the two waits of that c
 
 Run from the repository root (after ``source env.sh``)::
 
-    python bench/settle_trace.py [--param NAME=VALUE ...] [--from-s 0] [--every 1]
+    python bench/settle_trace.py [--param NAME=VALUE ...] [--from-s 0] [--every 1] [--estimates]
     python bench/settle_trace.py --bound
 
 Runs ``experiment fig6`` with the same ``--param`` overrides through the same closed loop
@@ -14,6 +14,12 @@ TRUE approach error and the filtered one at the newest stamp (``Mission.filtered
 exceeds ``hold_settle_factor``) and the innovation noise ratio (the wait is skipped below
 0.1); the law's Kp and Ki. HOLD opens once the filtered error plus ``hold_confidence_sigmas``
 x sqrt 2 x the std is within the angle tolerance on ``hold_confirm_frames`` frames in a row.
+
+``--estimates`` prints, instead, one line per frame of every stage from ``--from-s`` on:
+the commanded helix rates [Hz], the estimator's body-rate bias [mrad/s] and its per-axis std,
+the estimated helix efficiencies, and the TRUE error of the filtered approach at its stamp
+[deg] (the filter's own error, without the prediction over the latency). Beside a known
+disturbance (``disturbance_omega_radps``) it shows what the bias estimate takes in.
 
 ``--bound`` runs no mission: it steps the shipped estimator's orientation filter (the
 ``_AxisFilter`` of :class:`helix_control.estimator.PoseEstimator`, shipped noise model) over
@@ -51,6 +57,7 @@ class _Recorder(MissionController):
     def __init__(self, *args):
         super().__init__(*args)
         self.frames: list[tuple] = []
+        self.estimates: list[tuple] = []
 
     def update(self, stamp_s, position, orientation, now_s):
         step = super().update(stamp_s, position, orientation, now_s)
@@ -70,7 +77,34 @@ class _Recorder(MissionController):
                     step.ki,
                 )
             )
+            self.estimates.append(
+                (
+                    now_s,
+                    stamp_s,
+                    step.stage,
+                    tuple(step.rates_hz),
+                    estimator.omega_bias_radps,
+                    estimator.omega_bias_std_radps,
+                    estimator.efficiency,
+                    quat_x_axis_floats(seen[1]),
+                )
+            )
         return step
+
+
+class _TruthAtCapture:
+    """The plant's sensor, keeping the TRUE orientation it was offered at each time [s]."""
+
+    def __init__(self, sensor):
+        self._sensor = sensor
+        self.orientation_at: dict[float, tuple] = {}
+
+    def offer(self, stamp_s, position_m, orientation_xyzw):
+        self.orientation_at[stamp_s] = tuple(orientation_xyzw)
+        return self._sensor.offer(stamp_s, position_m, orientation_xyzw)
+
+    def __getattr__(self, name):
+        return getattr(self._sensor, name)
 
 
 def print_bound() -> None:
@@ -113,12 +147,36 @@ def print_bound() -> None:
         print(f"{label}  " + "   ".join(cells))
 
 
+def print_estimates(estimates: list[tuple], truth: dict, from_s: float, every: int) -> None:
+    """The ``--estimates`` table (see the module docstring); ``truth``: the TRUE orientation
+    at each frame's stamp."""
+    print(
+        "time [s]  stage  rates w1 w2 w3 [Hz]  bias x y z [mrad/s]  bias std [mrad/s]  "
+        "efficiency 1 2 3  filtered approach's TRUE error [deg]"
+    )
+    for index, (now_s, stamp_s, stage, rates, bias, bias_std, efficiency, seen_x) in enumerate(
+        estimates
+    ):
+        if now_s < from_s or index % every:
+            continue
+        error = heading_error_unchecked(seen_x, quat_x_axis_floats(truth[stamp_s]))
+        print(
+            f"{now_s:8.3f}  {Stage(stage).name:6s} {rates[0]:6.1f} {rates[1]:6.1f} {rates[2]:6.1f}"
+            f"  {bias[0] * 1e3:6.1f} {bias[1] * 1e3:6.1f} {bias[2] * 1e3:6.1f}  "
+            f"{bias_std * 1e3:6.1f}  {efficiency[0]:.3f} {efficiency[1]:.3f} {efficiency[2]:.3f}"
+            f"  {math.degrees(error):.3f}"
+        )
+
+
 def main() -> int:
     parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     parser.add_argument("--param", action="append", default=[], metavar="NAME=VALUE")
     parser.add_argument("--from-s", type=float, default=0.0, metavar="S")
     parser.add_argument("--every", type=int, default=1, metavar="N")
     parser.add_argument("--bound", action="store_true", help="the filter's bound, no mission")
+    parser.add_argument(
+        "--estimates", action="store_true", help="the estimator's bias and efficiencies, per frame"
+    )
     args = parser.parse_args()
     if args.bound:
         print_bound()
@@ -128,12 +186,16 @@ def main() -> int:
     goal = Goal(np.array(case.goal_position_m), np.array(case.target_approach))
     recorder = _Recorder(setup.params, goal)
     plant = Plant(setup.sim, initial_orientation_xyzw=_start_quaternion(case.start_approach))
-    trace = run_closed_loop(plant, recorder, 60.0)
+    sensor = _TruthAtCapture(plant.sensor)
+    trace = run_closed_loop(plant, recorder, 60.0, sensor=sensor)
     metrics = trace_metrics(
         trace, case.target_approach, case.goal_position_m, setup.params.angle_tolerance_rad
     )
     print(f"command: python bench/settle_trace.py {' '.join('--param ' + p for p in args.param)}")
     print(f"stage times {metrics['stage_times_s']}, HOLD at {metrics['total_time_s']} s")
+    if args.estimates:
+        print_estimates(recorder.estimates, sensor.orientation_at, args.from_s, args.every)
+        return 0
     arrays = trace.arrays()
     true_deg = np.degrees(arrays["approach_error_rad"])
     print("time [s]  true [deg]  filtered [deg]  std [deg]  bias settle  innovation  Kp  Ki")
