@@ -16,6 +16,13 @@ present, exact pose. :class:`PoseEstimator` closes that gap:
   a pure rotation swim) from the innovation along body +X and about the body axes, whose
   regressors are the columns of eqs 21-24 times each helix's commanded turns; the
   prediction uses them.
+- Under steady rates (a swim) an efficiency error turns the robot at a steady rate too, and
+  the rate bias takes it in: the innovations cannot tell the two apart. The filter keeps how
+  much of an efficiency error its attitude and rate bias hold (3 x 3 sensitivities: a linear
+  account of what a joint filter carries in its cross-covariance, at a fraction of its
+  cost); the efficiencies learn only from what an innovation shows beyond that, and when
+  they change the bias gives back its share. After a swim the bias holds the disturbance,
+  not the swim's share of an efficiency error.
 - At each stamp it corrects the prediction with the measurement: an error-state Kalman filter
   on SO(3) x R3 with a constant-bias model per axis. The position and the body rotation-vector
   errors each use one 2-state ``(error, bias)`` filter shared by their three axes (the noise
@@ -53,6 +60,9 @@ from typing import NamedTuple
 
 from helix_core.kinematics import PlantParams, body_twist_floats, rigid_step_floats
 from helix_core.rotations import quat_exp_floats, quat_multiply_floats, quat_x_axis_floats
+
+#: Three rows of three floats (a 3 x 3 matrix, row by row).
+_Rows3 = tuple[tuple[float, float, float], ...]
 
 #: Weight of each new sample in the latency and pose-rate averages.
 _AVERAGE_WEIGHT = 0.1
@@ -258,6 +268,9 @@ class PoseEstimator:
     params : EstimatorParams
     """
 
+    _attitude_sensitivity: _Rows3
+    _bias_sensitivity: _Rows3
+
     def __init__(self, plant: PlantParams, params: EstimatorParams = EstimatorParams()):
         self._plant = plant
         self._params = params
@@ -285,6 +298,7 @@ class PoseEstimator:
         self._orientation = (0.0, 0.0, 0.0, 1.0)
         self._velocity_bias = (0.0, 0.0, 0.0)
         self._omega_bias = (0.0, 0.0, 0.0)
+        self._sensitivities_zero()
         self._efficiency = (1.0, 1.0, 1.0)
         self._efficiency_filter = _EfficiencyFilter(
             params.efficiency_std, params.efficiency_process_per_sqrt_s
@@ -526,15 +540,32 @@ class PoseEstimator:
         x_axis = quat_x_axis_floats(orientation)
         along = ex * x_axis[0] + ey * x_axis[1] + ez * x_axis[2]
         c1, yaw = plant.c1_m_per_s_per_hz, plant.yaw_sign * plant.c4
+        turns = (
+            (plant.c2 * u1, plant.c2 * u2, plant.c2 * u3),
+            (2.0 * plant.c3 * u1, -plant.c3 * u2, -plant.c3 * u3),
+            (0.0, yaw * u2, -yaw * u3),
+        )
+        # What an efficiency error shows in this innovation: the turn it causes over the
+        # interval, less what the filtered attitude and rate bias have already taken in of it
+        # (under steady rates the bias takes it all in, and the innovation shows none).
+        shown = tuple(
+            (h[0] - a[0] - dt * b[0], h[1] - a[1] - dt * b[1], h[2] - a[2] - dt * b[2])
+            for h, a, b in zip(turns, self._attitude_sensitivity, self._bias_sensitivity)
+        )
         rows = (
             ((c1 * u1, c1 * u2, c1 * u3), along, s_position),
-            ((plant.c2 * u1, plant.c2 * u2, plant.c2 * u3), rx, s_angle),
-            ((2.0 * plant.c3 * u1, -plant.c3 * u2, -plant.c3 * u3), ry, s_angle),
-            ((0.0, yaw * u2, -yaw * u3), rz, s_angle),
+            (shown[0], rx, s_angle),
+            (shown[1], ry, s_angle),
+            (shown[2], rz, s_angle),
         )
         d1, d2, d3 = self._efficiency_filter.correct(dt, rows)
         e1, e2_, e3 = self._efficiency
         self._efficiency = (e1 + d1, e2_ + d2, e3 + d3)
+        # The bias gives back what it had taken in of the efficiency change.
+        box, boy, boz = (
+            bias - (b[0] * d1 + b[1] * d2 + b[2] * d3)
+            for bias, b in zip(self._omega_bias, self._bias_sensitivity)
+        )
         # The motion the new efficiencies explain goes into the pose in full.
         (h_moved, _, _), (h_x, _, _), (h_y, _, _), (h_z, _, _) = rows
         moved = h_moved[0] * d1 + h_moved[1] * d2 + h_moved[2] * d3
@@ -559,8 +590,14 @@ class PoseEstimator:
         self._orientation = (cx * inverse, cy * inverse, cz * inverse, cw * inverse)
         bvx, bvy, bvz = self._velocity_bias
         self._velocity_bias = (bvx + k_v * ex, bvy + k_v * ey, bvz + k_v * ez)
-        box, boy, boz = self._omega_bias
         self._omega_bias = (box + k_w * rx, boy + k_w * ry, boz + k_w * rz)
+        # What the corrected attitude and bias now hold of the remaining efficiency error.
+        kept = k_a - 1.0
+        self._attitude_sensitivity = tuple((kept * g[0], kept * g[1], kept * g[2]) for g in shown)
+        self._bias_sensitivity = tuple(
+            (b[0] + k_w * g[0], b[1] + k_w * g[1], b[2] + k_w * g[2])
+            for b, g in zip(self._bias_sensitivity, shown)
+        )
 
     def _bias_share(self, dt_s: float, activity: float) -> float:
         """Share of the angular-velocity bias's random-walk variance over an interval of
@@ -572,12 +609,23 @@ class PoseEstimator:
         turning = min(1.0, activity / (params.bias_full_activity_hz * dt_s))
         return still + (1.0 - still) * turning
 
+    def _sensitivities_zero(self) -> None:
+        """The attitude and rate bias hold nothing of an efficiency error (just set).
+
+        ``_attitude_sensitivity[i][j]``: the filtered attitude's error about body axis ``i``
+        [rad] per unit error of helix ``j``'s efficiency; ``_bias_sensitivity[i][j]``: the
+        same of the rate bias [rad/s]. Signs: estimate minus truth, per unit of efficiency the
+        estimate lacks (true minus estimated, the efficiency filter's ``d_efficiency``)."""
+        zero = ((0.0, 0.0, 0.0), (0.0, 0.0, 0.0), (0.0, 0.0, 0.0))
+        self._attitude_sensitivity = self._bias_sensitivity = zero
+
     def _restart(self, position: tuple, orientation: tuple) -> None:
-        """Set the state to a measurement, biases zero (the efficiencies are kept: they are a
-        property of the robot, not of its pose)."""
+        """Set the state to a measurement, biases and sensitivities zero (the efficiencies are
+        kept: they are a property of the robot, not of its pose)."""
         self._position, self._orientation = position, orientation
         self._velocity_bias = (0.0, 0.0, 0.0)
         self._omega_bias = (0.0, 0.0, 0.0)
+        self._sensitivities_zero()
         self._position_filter.restart()
         self._angle_filter.restart()
         self._still_angle_filter.restart()

@@ -189,6 +189,29 @@ def test_the_helix_efficiencies_are_learned_and_predicted(efficiency):
     assert worst_rad < 1e-4
 
 
+def test_after_a_swim_the_bias_holds_the_disturbance_not_an_efficiency_error():
+    """Helices at 0.8 and 0.05 rad/s about body pitch, perfect 30 Hz frames: 1 s of changing
+    rates, 8 s of a swim at 50 Hz on every helix, then still helices. Under the swim's
+    steady rates an efficiency error and a rate bias look the same; the efficiencies come out
+    within 0.005 and, 0.2 s after the stop, the bias is within 5 mrad/s of the disturbance
+    (without the sensitivities the bias kept the swim's share of a 1.2 % efficiency error:
+    20 mrad/s)."""
+    disturbance = (0.0, 0.05, 0.0)
+    config = {"thrust_efficiency": (0.8, 0.8, 0.8), "disturbance_omega_radps": disturbance}
+    plant = Plant(config_from_overrides({**config, "pose_rate_hz": 30.0}))
+    estimator = PoseEstimator(PlantParams())
+    for k in range(276):
+        rates = _rates(k) if k < 30 else (50.0, 50.0, 50.0) if k < 270 else (0.0, 0.0, 0.0)
+        frame = plant.measure()
+        estimator.update(frame.stamp_s, frame.position_m, frame.orientation_xyzw)
+        estimator.command(plant.time_s, rates)
+        plant.step(rates, 1.0 / 30.0)
+    assert estimator.restarts == 0
+    assert_allclose(estimator.efficiency, (0.8, 0.8, 0.8), atol=0.005)
+    bias_error = np.subtract(estimator.omega_bias_radps, disturbance)
+    assert np.linalg.norm(bias_error) < 5e-3
+
+
 class _FullPropagation(PoseEstimator):
     """The estimator without the reuse of the last prediction's path: every correction
     propagates from the newest stamp."""
