@@ -70,6 +70,19 @@ def saturate_about(common_hz: float, deviation_hz, omega_max_hz: float) -> Rates
     return c + scale * d[0], c + scale * d[1], c + scale * d[2]
 
 
+def in_place_rates(rates_hz, efficiency, omega_max_hz: float) -> Rates:
+    """Zero-sum helix rates ``rates_hz`` [Hz] (a turn in place of the nominal helices) made
+    a turn in place of the actual ones: helix ``i``'s rate times ``mean(efficiency) /
+    efficiency[i]`` (actual / nominal thrust), so that the net thrust ``sum e_i w_i`` stays
+    zero and the turn keeps its axis (equal efficiencies change nothing); scaled down
+    together if the limit needs it (:func:`saturate_about`). A weak helix otherwise makes
+    the turn swim: near the goal the robot circles it."""
+    e1, e2, e3 = map(float, efficiency)
+    mean = (e1 + e2 + e3) / 3.0
+    w1, w2, w3 = map(float, rates_hz)
+    return saturate_about(0.0, (w1 * mean / e1, w2 * mean / e2, w3 * mean / e3), omega_max_hz)
+
+
 def bias_cancelling_rates(
     rates_hz,
     omega_bias_radps,

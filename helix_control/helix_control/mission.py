@@ -11,7 +11,9 @@ Stages (values match ``helix_msgs/ControllerState``)::
           std)--> ORIENT
     any --bad input / fault()--> FAULT --next valid update--> ALIGN (goal) or IDLE
 
-- ALIGN and ORIENT are pure rotations (rates sum to zero) under the selected law.
+- ALIGN and ORIENT are pure rotations (rates sum to zero) under the selected law; with the
+  estimator ALIGN's rates are weighted by the estimated helix efficiencies, so that the
+  actual helices' net thrust is zero (``in_place_rates``).
 - SWIM in ``paper`` mode: all three helices at the same rate, a straight swim. In ``steer``
   mode: ``w_i = w_swim + steer_gain * E_i`` toward the goal, which keeps ``sum(w) = 3 w_swim``
   (the correction has zero sum), so the forward speed is unchanged by the steering; the
@@ -45,6 +47,7 @@ from helix_control.laws import (
     PLaw,
     SwitchedLaw,
     bias_cancelling_rates,
+    in_place_rates,
     saturate_about,
 )
 from helix_core.kinematics import PlantParams
@@ -726,9 +729,17 @@ def scaled_gains(
     )
 
 
-#: The bias cancel takes an estimated helix efficiency below this (a helix that barely
-#: thrusts, a filter gone astray) at this: it then asks at most 5x the nominal rates.
+#: The bias cancel and ALIGN's turn in place take an estimated helix efficiency below this
+#: (a helix that barely thrusts, a filter gone astray) at this: they then ask at most 5x the
+#: nominal rates.
 _LEAST_EFFICIENCY = 0.2
+
+
+def _floored_efficiency(estimator: PoseEstimator) -> tuple[float, float, float]:
+    """The estimated helix efficiencies, each at least :data:`_LEAST_EFFICIENCY`."""
+    e1, e2, e3 = estimator.efficiency
+    return max(e1, _LEAST_EFFICIENCY), max(e2, _LEAST_EFFICIENCY), max(e3, _LEAST_EFFICIENCY)
+
 
 #: The schedule rebuilds the laws only when its factor moves by more than this (relative).
 _SCHEDULE_STEP = 0.05
@@ -1094,18 +1105,13 @@ class Mission:
             along = delta[0] * x_axis[0] + delta[1] * x_axis[1] + delta[2] * x_axis[2]
             rates = saturate_about(params.hold_gain_hz_per_m * along, rates, params.omega_max_hz)
         if params.bias_feedforward > 0.0:
-            e1, e2, e3 = estimator.efficiency
             rates = bias_cancelling_rates(
                 rates,
                 estimator.omega_bias_radps,
                 self._plant,
                 params.bias_feedforward,
                 params.omega_max_hz,
-                (
-                    max(e1, _LEAST_EFFICIENCY),
-                    max(e2, _LEAST_EFFICIENCY),
-                    max(e3, _LEAST_EFFICIENCY),
-                ),
+                _floored_efficiency(estimator),
             )
         return rates
 
@@ -1190,6 +1196,9 @@ class Mission:
                     self._enter(_SWIM)
                     continue
                 rates = self._law.update(errors, dt_s)
+                if estimator is not None:
+                    efficiency = _floored_efficiency(estimator)
+                    rates = in_place_rates(rates, efficiency, params.omega_max_hz)
                 return _Step(rates, self._law.active, heading, distance, errors, self._law.gains)
             # SWIM
             along = delta[0] * x_axis[0] + delta[1] * x_axis[1] + delta[2] * x_axis[2]

@@ -14,6 +14,7 @@ from helix_control.laws import (
     PLaw,
     SwitchedLaw,
     bias_cancelling_rates,
+    in_place_rates,
     pi_output,
     pi_state_update,
     saturate_about,
@@ -228,6 +229,29 @@ def test_bias_cancelling_rates_cancel_the_bias_on_the_actual_helices():
     nominal = bias_cancelling_rates((0.0, 0.0, 0.0), bias, plant, 1.0, 50.0)
     _, (_, ny, _) = body_twist_floats(*(e * w for e, w in zip(efficiency, nominal)), plant)
     assert ny != pytest.approx(-bias[1], rel=0.05)  # 9 % of it left
+
+
+@pytest.mark.parametrize("efficiency", [(1.0, 0.9, 1.0), (0.8, 1.1, 0.9)])
+def test_in_place_rates_turn_the_actual_helices_without_thrust(efficiency):
+    """A zero-sum turn: on the actual helices (efficiency x rate) it has zero net thrust and
+    the nominal turn's axis; without the correction a weak helix makes it swim."""
+    plant, rates = PlantParams(), (40.0, -25.0, -15.0)
+    out = in_place_rates(rates, efficiency, 50.0)
+    (vx, _, _), turn = body_twist_floats(*(e * w for e, w in zip(efficiency, out)), plant)
+    _, nominal_turn = body_twist_floats(*rates, plant)
+    assert vx == pytest.approx(0.0, abs=1e-15)
+    assert_allclose(np.cross(turn, nominal_turn), 0.0, atol=1e-15)
+    assert np.dot(turn, nominal_turn) > 0.0
+    (drift, _, _), _ = body_twist_floats(*(e * w for e, w in zip(efficiency, rates)), plant)
+    assert abs(drift) > 1e-5  # m/s: the uncorrected turn swims
+
+
+def test_in_place_rates_keep_equal_helices_and_the_limit():
+    rates = (50.0, -25.0, -25.0)
+    assert in_place_rates(rates, (0.8, 0.8, 0.8), 50.0) == pytest.approx(rates)
+    out = in_place_rates(rates, (1.0, 0.25, 1.0), 50.0)  # helix 2 would need 75 Hz
+    assert max(np.abs(out)) == pytest.approx(50.0)
+    assert out[1] == pytest.approx(4.0 * out[2])  # all scaled together: the ratios kept
 
 
 def test_bias_cancelling_rates_respect_the_limit():
