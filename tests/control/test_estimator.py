@@ -194,8 +194,8 @@ def test_after_a_swim_the_bias_holds_the_disturbance_not_an_efficiency_error():
     rates, 8 s of a swim at 50 Hz on every helix, then still helices. Under the swim's
     steady rates an efficiency error and a rate bias look the same; the efficiencies come out
     within 0.005 and, 0.2 s after the stop, the bias is within 5 mrad/s of the disturbance
-    (without the sensitivities the bias kept the swim's share of a 1.2 % efficiency error:
-    20 mrad/s)."""
+    (without the sensitivities the efficiencies were 0.012 off and the bias kept the swim's
+    share of that: 20 mrad/s)."""
     disturbance = (0.0, 0.05, 0.0)
     config = {"thrust_efficiency": (0.8, 0.8, 0.8), "disturbance_omega_radps": disturbance}
     plant = Plant(config_from_overrides({**config, "pose_rate_hz": 30.0}))

@@ -1,9 +1,11 @@
 """A re-alignment near the goal with a weak helix (shipped defaults): ALIGN's turn is a turn
-in place of the actual helices (``in_place_rates``, with the estimated efficiencies). Before,
-its nominal zero-sum rates swam with helix 2 at 0.9 (net thrust ~2.5 Hz of one helix, ~43 um/s,
-while turning at ~2.7 rad/s), so a robot that had swum a few um past the goal circled it: the
-robustness map's case below (seed 6 of the held-out seeds 6-11) spent 43.7 s in ALIGN and
-reached HOLD after 54.3 s."""
+in place of the actual helices (``in_place_rates``, with the estimated efficiencies). With
+the nominal zero-sum rates the turn swam with helix 2 at 0.9 (net thrust ~2.5 Hz of one
+helix, ~43 um/s, while turning at ~2.7 rad/s), so a robot that had swum a few um past the
+goal circled it: the robustness map's case below (seed 6 of the held-out seeds 6-11), which
+re-aligns since the estimator's efficiency sensitivities, then spent 43.7 s in ALIGN and
+reached HOLD after 54.3 s (before both steps another case, seed 11 at 30 Hz with noise,
+took 44.7 s)."""
 
 import numpy as np
 
