@@ -540,17 +540,17 @@ class PoseEstimator:
         x_axis = quat_x_axis_floats(orientation)
         along = ex * x_axis[0] + ey * x_axis[1] + ez * x_axis[2]
         c1, yaw = plant.c1_m_per_s_per_hz, plant.yaw_sign * plant.c4
-        turns = (
-            (plant.c2 * u1, plant.c2 * u2, plant.c2 * u3),
-            (2.0 * plant.c3 * u1, -plant.c3 * u2, -plant.c3 * u3),
-            (0.0, yaw * u2, -yaw * u3),
-        )
         # What an efficiency error shows in this innovation: the turn it causes over the
-        # interval, less what the filtered attitude and rate bias have already taken in of it
-        # (under steady rates the bias takes it all in, and the innovation shows none).
-        shown = tuple(
-            (h[0] - a[0] - dt * b[0], h[1] - a[1] - dt * b[1], h[2] - a[2] - dt * b[2])
-            for h, a, b in zip(turns, self._attitude_sensitivity, self._bias_sensitivity)
+        # interval (the columns of eqs 21-24 times u_i), less what the filtered attitude and
+        # rate bias have already taken in of it (under steady rates the bias takes it all in,
+        # and the innovation shows none).
+        (a0, a1, a2), (a3, a4, a5), (a6, a7, a8) = self._attitude_sensitivity
+        (b0, b1, b2), (b3, b4, b5), (b6, b7, b8) = self._bias_sensitivity
+        c2, c3 = plant.c2, plant.c3
+        shown = (
+            (c2 * u1 - a0 - dt * b0, c2 * u2 - a1 - dt * b1, c2 * u3 - a2 - dt * b2),
+            (2.0 * c3 * u1 - a3 - dt * b3, -c3 * u2 - a4 - dt * b4, -c3 * u3 - a5 - dt * b5),
+            (0.0 - a6 - dt * b6, yaw * u2 - a7 - dt * b7, -yaw * u3 - a8 - dt * b8),
         )
         rows = (
             ((c1 * u1, c1 * u2, c1 * u3), along, s_position),
@@ -562,10 +562,10 @@ class PoseEstimator:
         e1, e2_, e3 = self._efficiency
         self._efficiency = (e1 + d1, e2_ + d2, e3 + d3)
         # The bias gives back what it had taken in of the efficiency change.
-        box, boy, boz = (
-            bias - (b[0] * d1 + b[1] * d2 + b[2] * d3)
-            for bias, b in zip(self._omega_bias, self._bias_sensitivity)
-        )
+        box, boy, boz = self._omega_bias
+        box -= b0 * d1 + b1 * d2 + b2 * d3
+        boy -= b3 * d1 + b4 * d2 + b5 * d3
+        boz -= b6 * d1 + b7 * d2 + b8 * d3
         # The motion the new efficiencies explain goes into the pose in full.
         (h_moved, _, _), (h_x, _, _), (h_y, _, _), (h_z, _, _) = rows
         moved = h_moved[0] * d1 + h_moved[1] * d2 + h_moved[2] * d3
@@ -593,10 +593,16 @@ class PoseEstimator:
         self._omega_bias = (box + k_w * rx, boy + k_w * ry, boz + k_w * rz)
         # What the corrected attitude and bias now hold of the remaining efficiency error.
         kept = k_a - 1.0
-        self._attitude_sensitivity = tuple((kept * g[0], kept * g[1], kept * g[2]) for g in shown)
-        self._bias_sensitivity = tuple(
-            (b[0] + k_w * g[0], b[1] + k_w * g[1], b[2] + k_w * g[2])
-            for b, g in zip(self._bias_sensitivity, shown)
+        (g0, g1, g2), (g3, g4, g5), (g6, g7, g8) = shown
+        self._attitude_sensitivity = (
+            (kept * g0, kept * g1, kept * g2),
+            (kept * g3, kept * g4, kept * g5),
+            (kept * g6, kept * g7, kept * g8),
+        )
+        self._bias_sensitivity = (
+            (b0 + k_w * g0, b1 + k_w * g1, b2 + k_w * g2),
+            (b3 + k_w * g3, b4 + k_w * g4, b5 + k_w * g5),
+            (b6 + k_w * g6, b7 + k_w * g7, b8 + k_w * g8),
         )
 
     def _bias_share(self, dt_s: float, activity: float) -> float:
