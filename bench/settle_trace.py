@@ -30,6 +30,13 @@ error when the true attitude and bias stay constant (the filter's gains applied 
 frames' noise alone: its own std assumes a wandering bias), each with the chance that an
 estimate centred on the goal (filtered error 0) leaves the TRUE approach error beyond 0.1
 deg: the 2-D error is then Rayleigh, ``exp(-(r / std)^2 / 2)`` with ``r`` = 0.1 deg.
+Under each rate it prints the least std ANY estimator can leave from the same prior and
+those frames, the attitude and the rate bias being constant (the Bayesian Cramer-Rao bound;
+without a prior it is the end point of a straight-line least-squares fit, ``sigma sqrt((4N -
+2) / (N (N + 1)))`` over ``N`` frames of per-axis noise ``sigma``, and ``sigma / sqrt(N)``
+when the bias is known; the shipped filter's actual error is at it), and the still time
+that bound needs for P(true > 0.1 deg) <= 0.18 % and <= 0.013 %: even odds, and 19 in 20,
+that all 384 noisy runs of the map pass (``ln 2 / 384``, ``-ln 0.95 / 384``).
 """
 
 from __future__ import annotations
@@ -107,10 +114,47 @@ class _TruthAtCapture:
         return getattr(self._sensor, name)
 
 
+#: The filter's per-axis attitude std [rad] and rate-bias std [rad/s] after ORIENT's turn
+#: (a trace of a 30 Hz run): where the bound starts.
+_TURN_END_STD_RAD, _TURN_END_BIAS_STD_RADPS = 1.8e-3, 8.8e-3
+
+#: Chances per run of a TRUE approach error beyond 0.1 deg that leave even odds, and 19 in
+#: 20, that all 384 noisy runs of the map pass.
+_MAP_TAILS = (math.log(2.0) / 384, -math.log(0.95) / 384)
+
+_BAND_RAD = math.radians(0.1)
+
+
+def miss_chance(std_rad: float) -> float:
+    """P(TRUE approach error > 0.1 deg) for an estimate centred on the goal with per-axis
+    std ``std_rad``: the 2-D error is Rayleigh."""
+    return math.exp(-0.5 * (_BAND_RAD / std_rad) ** 2)
+
+
+def least_std(
+    noise_rad: float, rate_hz: float, frames: int, prior_rad: float, prior_bias_radps: float
+) -> float:
+    """The least per-axis std [rad] any estimator can leave of the attitude at the last of
+    ``frames`` still frames (``rate_hz``, per-axis noise ``noise_rad``), a constant true
+    attitude and rate bias, from a Gaussian prior (std ``prior_rad`` on the attitude before
+    the first frame, ``prior_bias_radps`` on the bias; 0 = known): the Bayesian Cramer-Rao
+    bound, which a least-squares fit of the frames and the prior reaches."""
+    times = np.arange(1, frames + 1) / rate_hz
+    if prior_bias_radps == 0.0:
+        return 1.0 / math.sqrt(frames / noise_rad**2 + 1.0 / prior_rad**2)
+    rows = np.stack([np.ones(frames), times], axis=1)
+    information = rows.T @ rows / noise_rad**2 + np.diag(
+        [1.0 / prior_rad**2, 1.0 / prior_bias_radps**2]
+    )
+    at_end = np.array([1.0, times[-1]])
+    return math.sqrt(float(at_end @ np.linalg.solve(information, at_end)))
+
+
 def print_bound() -> None:
     """The ``--bound`` table (see the module docstring)."""
-    params, band_rad = EstimatorParams(), math.radians(0.1)
-    noise_variance = params.angle_noise_rad**2
+    params = EstimatorParams()
+    noise = params.angle_noise_rad
+    noise_variance = noise**2
     print("command: python bench/settle_trace.py --bound")
     print(
         "pose rate  per-axis std [mrad] the filter reports / its actual error with a constant "
@@ -120,8 +164,8 @@ def print_bound() -> None:
         # The shipped filter, or one that knows the rate bias (no bias std, no bias walk).
         bias_process = 0.0 if bias_known else params.bias_process_radps2
         angle = _AxisFilter(params.angle_noise_rad, params.angle_process_radps, bias_process, 0.0)
-        angle.p_ee, angle.p_eb = 1.8e-3**2, 0.0
-        angle.p_bb = 0.0 if bias_known else 8.8e-3**2
+        prior_bias = 0.0 if bias_known else _TURN_END_BIAS_STD_RADPS
+        angle.p_ee, angle.p_eb, angle.p_bb = _TURN_END_STD_RAD**2, 0.0, prior_bias**2
         # The actual covariance of (attitude error, bias error) under the filter's gains when
         # the true attitude and bias stay constant (no walk, only the frames' noise).
         actual = np.diag([angle.p_ee, angle.p_bb])
@@ -138,13 +182,30 @@ def print_bound() -> None:
                 actual += noise_variance * (gains @ gains.T)
                 frame += 1
             stds = math.sqrt(angle.p_ee), math.sqrt(actual[0, 0])
-            chances = [math.exp(-0.5 * (band_rad / std) ** 2) for std in stds]
+            chances = [miss_chance(std) for std in stds]
             cells.append(
                 f"{settle_s:g} s: {stds[0] * 1e3:.3f} / {stds[1] * 1e3:.3f} "
                 f"({chances[0]:.2%} / {chances[1]:.2%})"
             )
         label = f"{rate_hz:6d} Hz" + (", bias known" if bias_known else "")
         print(f"{label}  " + "   ".join(cells))
+        prior = (_TURN_END_STD_RAD, prior_bias)
+        least_cells = []
+        for settle_s in (0.5, 1.0, 3.0):
+            std = least_std(noise, rate_hz, round(settle_s * rate_hz), *prior)
+            least_cells.append(f"{settle_s:g} s: {std * 1e3:.3f} ({miss_chance(std):.2%})")
+        needed = []
+        for tail in _MAP_TAILS:
+            frames = 1
+            while miss_chance(least_std(noise, rate_hz, frames, *prior)) > tail:
+                frames += 1
+            needed.append(f"P <= {tail:.3%} after {frames} frames ({frames / rate_hz:.2f} s)")
+        print(
+            "    least any estimator can leave  "
+            + "   ".join(least_cells)
+            + "; "
+            + ", ".join(needed)
+        )
 
 
 def print_estimates(estimates: list[tuple], truth: dict, from_s: float, every: int) -> None:
