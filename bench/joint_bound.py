@@ -22,10 +22,11 @@ attitude (the shipped estimator's model allowance, 0.03 there), ``--bias-walk``
 ``--efficiency-walk`` [1/sqrt(s)] (the shipped 3e-3). Priors as the shipped filter's: the
 first frame's noise, 0.05 rad/s of bias, 0.3 of efficiency.
 
-Prints the pitch and yaw bias std and attitude std at the turn's end and, from there, the
-still time that ``settle_trace.least_std`` (the Bayesian Cramer-Rao bound of a constant
-attitude and bias) needs for even odds that all 384 noisy runs of the map end within
-0.1 deg, and the time HOLD could then open at the earliest.
+Prints the pitch and yaw bias std and attitude std at the turn's end and, from there (their
+means as the prior, their correlation dropped), the still time that
+``settle_trace.least_std`` (the Bayesian Cramer-Rao bound of a constant attitude and bias)
+needs for even odds that all 384 noisy runs of the map end within 0.1 deg, and the time
+HOLD could then open at the earliest.
 """
 
 from __future__ import annotations
@@ -109,6 +110,9 @@ def main() -> int:
     within = np.nonzero(
         (np.arange(times.size) >= last_entry) & (rows["approach_error_rad"] <= math.radians(0.1))
     )[0]
+    if within.size == 0:
+        print("the run's last ORIENT never came within 0.1 deg: no turn's end to start from")
+        return 1
     turn_end = int(within[0])
     plant = PlantParams()  # the nominal model the estimator knows
     noise = setup.params.estimator_angle_noise_rad
