@@ -22,10 +22,10 @@ attitude (the shipped estimator's model allowance, 0.03 there), ``--bias-walk``
 ``--efficiency-walk`` [1/sqrt(s)] (the shipped 3e-3). Priors as the shipped filter's: the
 first frame's noise, 0.05 rad/s of bias, 0.3 of efficiency.
 
-Prints the pitch and yaw bias std and attitude std at the turn's end and, from there (their
-means as the prior, their correlation dropped), the still time that
-``settle_trace.least_std`` (the Bayesian Cramer-Rao bound of a constant attitude and bias)
-needs for even odds that all 384 noisy runs of the map end within 0.1 deg, and the time
+Prints the pitch and yaw bias std and attitude std at the turn's end and, from there, the
+still time the same covariance needs, with a constant truth (every walk off: the Bayesian
+Cramer-Rao bound, all correlations kept), for even odds that all 384 noisy runs of the map
+end within 0.1 deg (an estimate centred on the goal, the 2-D error Rayleigh), and the time
 HOLD could then open at the earliest.
 """
 
@@ -37,7 +37,7 @@ import sys
 
 import numpy as np
 import source_paths  # noqa: F401  (the helix sources on sys.path)
-from settle_trace import _MAP_TAILS, least_std, miss_chance
+from settle_trace import _MAP_TAILS, miss_chance
 
 from helix_control.mission import Stage
 from helix_core.kinematics import PlantParams
@@ -132,10 +132,11 @@ def main() -> int:
             args.efficiency_walk,
         )
     stds = np.sqrt(np.diag(covariance))
-    attitude_rad, bias_radps = float(np.mean(stds[1:3])), float(np.mean(stds[4:6]))
     rate_hz = 1.0 / setup.dt_s
-    frames = 1
-    while miss_chance(least_std(noise, rate_hz, frames, attitude_rad, bias_radps)) > _MAP_TAILS[0]:
+    # From there the truth stays constant (no walks) and the helices still: the bound.
+    still, frames = covariance, 0
+    while miss_chance(math.sqrt(0.5 * (still[1, 1] + still[2, 2]))) > _MAP_TAILS[0]:
+        still = joint_step(still, 1.0 / rate_hz, (0.0, 0.0, 0.0), plant, noise, 0.0, 0.0, 0.0, 0.0)
         frames += 1
     print(f"command: python bench/joint_bound.py {' '.join(sys.argv[1:])}")
     print(

@@ -132,20 +132,26 @@ def miss_chance(std_rad: float) -> float:
 
 
 def least_std(
-    noise_rad: float, rate_hz: float, frames: int, prior_rad: float, prior_bias_radps: float
+    noise_rad: float,
+    rate_hz: float,
+    frames: int,
+    prior_rad: float,
+    prior_bias_radps: float,
+    prior_correlation: float = 0.0,
 ) -> float:
     """The least per-axis std [rad] any estimator can leave of the attitude at the last of
     ``frames`` still frames (``rate_hz``, per-axis noise ``noise_rad``), a constant true
-    attitude and rate bias, from a Gaussian prior (std ``prior_rad`` on the attitude before
-    the first frame, ``prior_bias_radps`` on the bias; 0 = known): the Bayesian Cramer-Rao
-    bound, which a least-squares fit of the frames and the prior reaches."""
+    attitude and rate bias, from a Gaussian prior (std ``prior_rad`` on the attitude just
+    before the first frame, ``prior_bias_radps`` on the bias, 0 = known; their correlation
+    ``prior_correlation``): the Bayesian Cramer-Rao bound, which a least-squares fit of the
+    frames and the prior reaches."""
     times = np.arange(1, frames + 1) / rate_hz
     if prior_bias_radps == 0.0:
         return 1.0 / math.sqrt(frames / noise_rad**2 + 1.0 / prior_rad**2)
     rows = np.stack([np.ones(frames), times], axis=1)
-    information = rows.T @ rows / noise_rad**2 + np.diag(
-        [1.0 / prior_rad**2, 1.0 / prior_bias_radps**2]
-    )
+    cross = prior_correlation * prior_rad * prior_bias_radps
+    prior = np.array([[prior_rad**2, cross], [cross, prior_bias_radps**2]])
+    information = rows.T @ rows / noise_rad**2 + np.linalg.inv(prior)
     at_end = np.array([1.0, times[-1]])
     return math.sqrt(float(at_end @ np.linalg.solve(information, at_end)))
 

@@ -31,10 +31,12 @@ def test_without_a_prior_it_is_the_least_squares_fit_s_end_point(frames):
     assert least_std(NOISE_RAD, 30.0, frames, vague, 0.0) == pytest.approx(constant, rel=1e-6)
 
 
+@pytest.mark.parametrize("correlation", [0.0, 0.4])
 @pytest.mark.parametrize("rate_hz", [30.0, 60.0, 500.0])
-def test_the_filter_reaches_the_bound_when_attitude_and_bias_stay_constant(rate_hz):
+def test_the_filter_reaches_the_bound_when_attitude_and_bias_stay_constant(rate_hz, correlation):
     params = EstimatorParams()
     prior_rad, prior_bias_radps = 1.8e-3, 8.8e-3
+    cross = correlation * prior_rad * prior_bias_radps
     constant = _AxisFilter(params.angle_noise_rad, 0.0, 0.0, 0.0)
     shipped = _AxisFilter(
         params.angle_noise_rad, params.angle_process_radps, params.bias_process_radps2, 0.0
@@ -42,14 +44,16 @@ def test_the_filter_reaches_the_bound_when_attitude_and_bias_stay_constant(rate_
     for axis_filter in (constant, shipped):
         axis_filter.p_ee, axis_filter.p_eb, axis_filter.p_bb = (
             prior_rad**2,
-            0.0,
+            cross,
             prior_bias_radps**2,
         )
     for frame in range(1, 91):
         for axis_filter in (constant, shipped):
             axis_filter.predict(1.0 / rate_hz, 0.0, params.still_bias_fraction)
             axis_filter.update()
-        bound = least_std(params.angle_noise_rad, rate_hz, frame, prior_rad, prior_bias_radps)
+        bound = least_std(
+            params.angle_noise_rad, rate_hz, frame, prior_rad, prior_bias_radps, correlation
+        )
         assert math.sqrt(constant.p_ee) == pytest.approx(bound, rel=1e-9)
         # The shipped filter lets attitude and bias wander, so it claims no less than the bound.
         assert math.sqrt(shipped.p_ee) >= bound
