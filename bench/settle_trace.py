@@ -15,11 +15,13 @@ exceeds ``hold_settle_factor``) and the innovation noise ratio (the wait is skip
 0.1); the law's Kp and Ki. HOLD opens once the filtered error plus ``hold_confidence_sigmas``
 x sqrt 2 x the std is within the angle tolerance on ``hold_confirm_frames`` frames in a row.
 
-``--estimates`` prints, instead, one line per frame of every stage from ``--from-s`` on:
-the commanded helix rates [Hz], the estimator's body-rate bias [mrad/s] and its per-axis std,
-the estimated helix efficiencies, and the TRUE error of the filtered approach at its stamp
-[deg] (the filter's own error, without the prediction over the latency). Beside a known
-disturbance (``disturbance_omega_radps``) it shows what the bias estimate takes in.
+``--estimates`` prints, instead, one line per frame of every stage from ``--from-s`` on: the
+commanded helix rates [Hz], the estimator's body-rate bias [mrad/s] and its per-axis std,
+the correlation of the attitude and bias errors in its covariance (the prior a bound from
+that frame on starts from: ``least_std``), the estimated helix efficiencies, and the TRUE
+error of the filtered approach at its stamp [deg] (the filter's own error, without the
+prediction over the latency). Beside a known disturbance (``disturbance_omega_radps``) it
+shows what the bias estimate takes in.
 
 ``--bound`` runs no mission: it steps the shipped estimator's orientation filter (the
 ``_AxisFilter`` of :class:`helix_control.estimator.PoseEstimator`, shipped noise model) over
@@ -92,11 +94,19 @@ class _Recorder(MissionController):
                     tuple(step.rates_hz),
                     estimator.omega_bias_radps,
                     estimator.omega_bias_std_radps,
+                    _attitude_bias_correlation(estimator),
                     estimator.efficiency,
                     quat_x_axis_floats(seen[1]),
                 )
             )
         return step
+
+
+def _attitude_bias_correlation(estimator) -> float:
+    """The correlation of the attitude and rate-bias errors in the estimator's orientation
+    filter (its private ``_AxisFilter``, as ``--bound`` steps it)."""
+    axis = estimator._angle_filter
+    return axis.p_eb / math.sqrt(axis.p_ee * axis.p_bb)
 
 
 class _TruthAtCapture:
@@ -219,18 +229,18 @@ def print_estimates(estimates: list[tuple], truth: dict, from_s: float, every: i
     at each frame's stamp."""
     print(
         "time [s]  stage  rates w1 w2 w3 [Hz]  bias x y z [mrad/s]  bias std [mrad/s]  "
-        "efficiency 1 2 3  filtered approach's TRUE error [deg]"
+        "correlation  efficiency 1 2 3  filtered approach's TRUE error [deg]"
     )
-    for index, (now_s, stamp_s, stage, rates, bias, bias_std, efficiency, seen_x) in enumerate(
-        estimates
-    ):
+    for index, row in enumerate(estimates):
+        now_s, stamp_s, stage, rates, bias, bias_std, correlation, efficiency, seen_x = row
         if now_s < from_s or index % every:
             continue
         error = heading_error_unchecked(seen_x, quat_x_axis_floats(truth[stamp_s]))
         print(
             f"{now_s:8.3f}  {Stage(stage).name:6s} {rates[0]:6.1f} {rates[1]:6.1f} {rates[2]:6.1f}"
             f"  {bias[0] * 1e3:6.1f} {bias[1] * 1e3:6.1f} {bias[2] * 1e3:6.1f}  "
-            f"{bias_std * 1e3:6.1f}  {efficiency[0]:.3f} {efficiency[1]:.3f} {efficiency[2]:.3f}"
+            f"{bias_std * 1e3:6.1f}  {correlation:6.3f}  "
+            f"{efficiency[0]:.3f} {efficiency[1]:.3f} {efficiency[2]:.3f}"
             f"  {math.degrees(error):.3f}"
         )
 
