@@ -37,7 +37,7 @@ import sys
 
 import numpy as np
 import source_paths  # noqa: F401  (the helix sources on sys.path)
-from settle_trace import _MAP_TAILS, miss_chance
+from settle_trace import MAP_TAILS, miss_chance
 
 from helix_control.mission import Stage
 from helix_core.kinematics import PlantParams
@@ -135,7 +135,7 @@ def main() -> int:
     rate_hz = 1.0 / setup.dt_s
     # From there the truth stays constant (no walks) and the helices still: the bound.
     still, frames = covariance, 0
-    while miss_chance(math.sqrt(0.5 * (still[1, 1] + still[2, 2]))) > _MAP_TAILS[0]:
+    while miss_chance(math.sqrt(0.5 * (still[1, 1] + still[2, 2]))) > MAP_TAILS[0]:
         still = joint_step(still, 1.0 / rate_hz, (0.0, 0.0, 0.0), plant, noise, 0.0, 0.0, 0.0, 0.0)
         frames += 1
     print(f"command: python bench/joint_bound.py {' '.join(sys.argv[1:])}")

@@ -130,7 +130,7 @@ _TURN_END_STD_RAD, _TURN_END_BIAS_STD_RADPS = 1.8e-3, 8.8e-3
 
 #: Chances per run of a TRUE approach error beyond 0.1 deg that leave even odds, and 19 in
 #: 20, that all 384 noisy runs of the map pass.
-_MAP_TAILS = (math.log(2.0) / 384, -math.log(0.95) / 384)
+MAP_TAILS = (math.log(2.0) / 384, -math.log(0.95) / 384)
 
 _BAND_RAD = math.radians(0.1)
 
@@ -211,7 +211,7 @@ def print_bound() -> None:
             std = least_std(noise, rate_hz, round(settle_s * rate_hz), *prior)
             least_cells.append(f"{settle_s:g} s: {std * 1e3:.3f} ({miss_chance(std):.2%})")
         needed = []
-        for tail in _MAP_TAILS:
+        for tail in MAP_TAILS:
             frames = 1
             while miss_chance(least_std(noise, rate_hz, frames, *prior)) > tail:
                 frames += 1
