@@ -39,14 +39,17 @@ import numpy as np
 import source_paths  # noqa: F401  (the helix sources on sys.path)
 from settle_trace import MAP_TAILS, miss_chance
 
+from helix_control.estimator import EstimatorParams
 from helix_control.mission import Stage
 from helix_core.kinematics import PlantParams
 from helix_experiments.experiment import parse_overrides
 from helix_experiments.experiments import resolve, run_setup
 
-#: The shipped estimator's priors: attitude from the first frame, rate bias [rad/s],
-#: helix efficiency [-].
-_BIAS_PRIOR_RADPS, _EFFICIENCY_PRIOR = 0.05, 0.3
+#: The shipped estimator's rate-bias prior [rad/s] (its ``PoseEstimator.reset``); the
+#: attitude's is the first frame's noise, the efficiencies' ``EstimatorParams.efficiency_std``.
+_BIAS_PRIOR_RADPS = 0.05
+#: The shipped estimator's walks and priors, the defaults below.
+_SHIPPED = EstimatorParams()
 
 
 def efficiency_rows(plant: PlantParams, turns: tuple[float, float, float]) -> np.ndarray:
@@ -95,16 +98,22 @@ def main() -> int:
     parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     parser.add_argument("--param", action="append", default=[], metavar="NAME=VALUE")
     parser.add_argument("--allowance", type=float, default=0.0)
-    parser.add_argument("--angle-walk", type=float, default=2e-4)
-    parser.add_argument("--bias-walk", type=float, default=2e-3 * math.sqrt(0.1))
-    parser.add_argument("--efficiency-walk", type=float, default=3e-3)
+    parser.add_argument("--angle-walk", type=float, default=_SHIPPED.angle_process_radps)
+    parser.add_argument(
+        "--bias-walk",
+        type=float,
+        default=_SHIPPED.bias_process_radps2 * math.sqrt(_SHIPPED.still_bias_fraction),
+    )
+    parser.add_argument(
+        "--efficiency-walk", type=float, default=_SHIPPED.efficiency_process_per_sqrt_s
+    )
     args = parser.parse_args()
     setup = resolve("fig6", overrides=parse_overrides(args.param))
     trace, metrics = run_setup(setup)
     rows = trace.arrays()
     times, rates, stages = rows["time_s"], rows["rates_hz"], rows["stage"].astype(int)
     orient = np.nonzero(stages == int(Stage.ORIENT))[0]
-    last_entry = int(orient[-1])  # the start of the last ORIENT
+    last_entry = int(orient[-1]) if orient.size else times.size  # the start of the last ORIENT
     while last_entry > 0 and stages[last_entry - 1] == int(Stage.ORIENT):
         last_entry -= 1
     within = np.nonzero(
@@ -116,7 +125,9 @@ def main() -> int:
     turn_end = int(within[0])
     plant = PlantParams()  # the nominal model the estimator knows
     noise = setup.params.estimator_angle_noise_rad
-    covariance = np.diag([noise**2] * 3 + [_BIAS_PRIOR_RADPS**2] * 3 + [_EFFICIENCY_PRIOR**2] * 3)
+    covariance = np.diag(
+        [noise**2] * 3 + [_BIAS_PRIOR_RADPS**2] * 3 + [_SHIPPED.efficiency_std**2] * 3
+    )
     for row in range(1, turn_end + 1):
         dt_s = float(times[row] - times[row - 1])
         turns = tuple(float(rate) * dt_s for rate in rates[row - 1])
